@@ -1,0 +1,47 @@
+"""Equations of state P(rho) for weakly compressible SPH.
+
+Tait (Monaghan 1994; Batchelor 1967), thesis eq. 2.6:
+    P = B ((rho / rho0)^gamma - 1),  B = c0^2 rho0 / gamma,
+    local sound speed c = c0 (rho / rho0)^((gamma - 1) / 2).
+Linear (the thesis' eq. 2.7 prints P = c0^2 rho, a typo; see SPEC section 3):
+    P = c0^2 (rho - rho0),  c = c0.
+"""
+import taichi as ti
+
+TAIT = 0
+LINEAR = 1
+BY_NAME = {"tait": TAIT, "linear": LINEAR}
+
+
+@ti.func
+def _power(x, gamma, gamma_is_7: ti.template()):
+    result = 0.0
+    if ti.static(gamma_is_7):
+        x2 = x * x
+        result = x2 * x2 * x2 * x  # x^7 without pow(): the usual water case
+    else:
+        result = ti.pow(x, gamma)
+    return result
+
+
+@ti.func
+def pressure_and_sound(eos: ti.template(), gamma_is_7: ti.template(), rho, rho0, c0, gamma):
+    """(P, c) at density rho."""
+    p, c = 0.0, c0
+    if ti.static(eos == TAIT):
+        x = rho / rho0
+        b = c0 * c0 * rho0 / gamma
+        xg = _power(x, gamma, gamma_is_7)
+        p = b * (xg - 1.0)
+        c = c0 * ti.sqrt(xg / x)  # c0 x^((gamma-1)/2)
+    else:
+        p = c0 * c0 * (rho - rho0)
+    return p, c
+
+
+def density_for_pressure(eos: int, p, rho0: float, c0: float, gamma: float):
+    """Inverse of P(rho) (numpy), for the hydrostatic initial state."""
+    if eos == TAIT:
+        b = c0 * c0 * rho0 / gamma
+        return rho0 * (1.0 + p / b) ** (1.0 / gamma)
+    return rho0 + p / (c0 * c0)

@@ -1,0 +1,125 @@
+"""Dense uniform neighbour grid with a counting sort that reorders the particles.
+
+Cells of size 2h (the kernel support) cover the box the tank sweeps, with one
+empty cell of padding all round so the 3 x 3 search never leaves the grid.
+Cells are numbered row by row (c = iz * ncx + ix), so the three cells of one
+row are contiguous after the sort and a particle visits its neighbours as three
+index ranges, one per row (DualSPHysics' cell-ordered layout).
+
+Each sort permutes the particle arrays themselves, so neighbours sit close in
+memory.  On CPU the order within a cell is kept (a stable sort: runs are
+bit-for-bit repeatable); on GPUs places within a cell are taken with atomics.
+Particles outside the box or excluded go to an extra last bin, `out`, that no
+neighbour loop visits.
+"""
+
+import math
+
+import taichi as ti
+
+from .particles import EXCLUDED
+
+
+@ti.data_oriented
+class Grid:
+    def __init__(self, ps, lo: tuple[float, float], hi: tuple[float, float], cell_size: float,
+                 stable: bool = True, serial: bool = False):
+        self.ps = ps
+        self.serial = serial  # run every loop on one thread (small cases on CPU)
+        self.cell_size = cell_size
+        self.ncx = int(math.ceil((hi[0] - lo[0]) / cell_size)) + 2
+        self.ncz = int(math.ceil((hi[1] - lo[1]) / cell_size)) + 2
+        self.origin = (lo[0] - cell_size, lo[1] - cell_size)
+        self.n_cells = self.ncx * self.ncz
+        self.out = self.n_cells  # the bin of particles that take no part
+        self.stable = stable
+        self.count = ti.field(ti.i32, self.n_cells + 1)
+        self.fill = ti.field(ti.i32, self.n_cells + 1)
+        self.start = ti.field(ti.i32, self.n_cells + 2)  # start[c]..start[c+1]: particles of cell c
+
+    def bytes(self) -> int:
+        return 4 * (2 * (self.n_cells + 1) + self.n_cells + 2)
+
+    @ti.func
+    def cell_xz(self, x):
+        """Integer cell coordinates of a position."""
+        return (ti.floor((x[0] - self.origin[0]) / self.cell_size, ti.i32),
+                ti.floor((x[1] - self.origin[1]) / self.cell_size, ti.i32))
+
+    @ti.func
+    def inside(self, ix, iz) -> bool:
+        return 1 <= ix < self.ncx - 1 and 1 <= iz < self.ncz - 1
+
+    @ti.func
+    def row_range(self, ix, iz):
+        """Index range of the particles in cells (ix-1..ix+1, iz): one row of the 3 x 3 block."""
+        row = iz * self.ncx
+        return self.start[row + ix - 1], self.start[row + ix + 2]
+
+    @ti.kernel
+    def sort(self):
+        """Counting sort by cell; permutes `self.ps.state` and fills `self.ps.cell` (sorted order).
+
+        Loops over cells run serially: they are short, and on CPU a parallel
+        task costs ~0.1 ms to dispatch.  `count` is left at zero for the next sort.
+        """
+        ti.loop_config(serialize=self.serial)
+        for i in range(self.ps.n):
+            c = self.out
+            if self.ps.state.kind[i] != EXCLUDED:
+                ix, iz = self.cell_xz(self.ps.state.x[i])
+                if self.inside(ix, iz):
+                    c = iz * self.ncx + ix
+            self.ps.cell_unsorted[i] = c
+            ti.atomic_add(self.count[c], 1)
+        ti.loop_config(serialize=True)
+        for c in range(self.n_cells + 1):  # exclusive scan; reset the counters
+            before = 0
+            if c > 0:
+                before = self.start[c - 1] + self.fill[c - 1]
+            self.start[c] = before
+            self.fill[c] = self.count[c]  # keep count[c - 1] for the next iteration
+            self.count[c] = 0
+        self.start[self.out + 1] = self.ps.n
+        ti.loop_config(serialize=True)
+        for c in range(self.n_cells + 1):
+            self.fill[c] = 0
+        if ti.static(self.stable):
+            ti.loop_config(serialize=True)
+            for i in range(self.ps.n):
+                c = self.ps.cell_unsorted[i]
+                self.ps.dest[i] = self.start[c] + self.fill[c]
+                self.fill[c] += 1
+        else:
+            for i in range(self.ps.n):
+                c = self.ps.cell_unsorted[i]
+                self.ps.dest[i] = self.start[c] + ti.atomic_add(self.fill[c], 1)
+        ti.loop_config(serialize=self.serial)
+        for i in range(self.ps.n):
+            k = self.ps.dest[i]
+            self.ps.scratch[k] = self.ps.state[i]
+            self.ps.cell[k] = self.ps.cell_unsorted[i]
+        ti.loop_config(serialize=self.serial)
+        for k in range(self.ps.n):
+            self.ps.state[k] = self.ps.scratch[k]
+
+    @ti.kernel
+    def count_neighbours(self, radius: float, out_count: ti.types.ndarray(), out_idsum: ti.types.ndarray()):
+        """For tests: per particle id, the number of others within `radius`, and the sum of their ids."""
+        r2max = radius * radius
+        ti.loop_config(serialize=self.serial)
+        for a in range(self.ps.n):
+            ca = self.ps.cell[a]
+            if ca != self.out:
+                ix, iz = ca % self.ncx, ca // self.ncx
+                xa = self.ps.state.x[a]
+                n, s = 0, 0
+                for dz in ti.static(range(-1, 2)):
+                    b0, b1 = self.row_range(ix, iz + dz)
+                    for b in range(b0, b1):
+                        r = xa - self.ps.state.x[b]
+                        if b != a and r.dot(r) < r2max:
+                            n += 1
+                            s += self.ps.state.pid[b]
+                out_count[self.ps.state.pid[a]] = n
+                out_idsum[self.ps.state.pid[a]] = s

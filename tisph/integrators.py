@@ -1,0 +1,106 @@
+"""Symplectic position-Verlet stages (Leimkuhler et al. 1996, in DualSPHysics' form).
+
+    predictor:  r^{n+1/2} = r^n + dt/2 v^n,  v^{n+1/2} = v^n + dt/2 F^n,  rho^{n+1/2} = rho^n + dt/2 D^n
+    corrector:  v^{n+1} = v^n + dt F^{n+1/2},  r^{n+1} = r^n + dt (v^{n+1} + v^n) / 2,
+                rho^{n+1} = rho^n (2 - eps) / (2 + eps),  eps = -(D^{n+1/2} / rho^{n+1/2}) dt
+
+Boundary particles are moved by the prescribed tank motion (x = x_ref + S(t),
+v = dS/dt) and integrate only their density, which never falls below rho0.
+The corrector also takes out fluid particles that left the grid's box, whose
+density left [rho_min, rho_max], or that are no longer finite
+(DualSPHysics' PartsOut / RhopOut).
+"""
+
+import taichi as ti
+
+from .particles import EXCLUDED
+from .scene import FLUID
+
+
+@ti.func
+def _is_finite(x) -> bool:
+    return x == x and ti.abs(x) < 1e30
+
+
+@ti.data_oriented
+class Symplectic:
+    OUT_OF_BOX, DENSITY, NON_FINITE = 0, 1, 2
+    CAUSES = ("left the domain", "density outside [rho_min, rho_max]", "non-finite values")
+
+    def __init__(self, ps, grid, prm, serial: bool = False):
+        self.ps, self.grid, self.prm = ps, grid, prm
+        self.serial = serial
+        self.excluded = ti.field(ti.i32, 3)  # new exclusions of the last corrector, by cause
+
+    @ti.kernel
+    def predictor(self, dt: float, shift: float, tank_v: float):
+        half = 0.5 * dt
+        rho0 = self.prm.rho0[None]
+        ti.loop_config(serialize=self.serial)
+        for i in range(self.ps.n):
+            kind = self.ps.state.kind[i]
+            if kind != EXCLUDED:
+                x, v, rho = self.ps.state.x[i], self.ps.state.v[i], self.ps.state.rho[i]
+                self.ps.state.x_n[i], self.ps.state.v_n[i], self.ps.state.rho_n[i] = x, v, rho
+                if kind == FLUID:
+                    self.ps.state.x[i] = x + half * v
+                    self.ps.state.v[i] = v + half * self.ps.acc[i]
+                    self.ps.state.rho[i] = rho + half * self.ps.drho[i]
+                else:
+                    self._move_boundary(i, shift, tank_v)
+                    self.ps.state.rho[i] = ti.max(rho + half * self.ps.drho[i], rho0)
+
+    @ti.kernel
+    def corrector(self, dt: float, shift: float, tank_v: float) -> ti.i32:
+        """The corrector stage; returns how many fluid particles it excluded."""
+        rho0, rho_min, rho_max = self.prm.rho0[None], self.prm.rho_min[None], self.prm.rho_max[None]
+        for c in ti.static(range(3)):
+            self.excluded[c] = 0
+        n_new = 0
+        ti.loop_config(serialize=self.serial)
+        for i in range(self.ps.n):
+            kind = self.ps.state.kind[i]
+            if kind != EXCLUDED:
+                rho_half = self.ps.state.rho[i]
+                eps = -(self.ps.drho[i] / rho_half) * dt
+                rho = self.ps.state.rho_n[i] * (2.0 - eps) / (2.0 + eps)
+                if kind == FLUID:
+                    v_n = self.ps.state.v_n[i]
+                    v = v_n + dt * self.ps.acc[i]
+                    x = self.ps.state.x_n[i] + 0.5 * dt * (v + v_n)
+                    self.ps.state.x[i], self.ps.state.v[i], self.ps.state.rho[i] = x, v, rho
+                    ix, iz = self.grid.cell_xz(x)
+                    cause = -1
+                    if not (_is_finite(x[0]) and _is_finite(x[1]) and _is_finite(v[0]) and _is_finite(v[1])
+                            and _is_finite(rho)):
+                        cause = self.NON_FINITE
+                    elif not self.grid.inside(ix, iz):
+                        cause = self.OUT_OF_BOX
+                    elif rho < rho_min or rho > rho_max:
+                        cause = self.DENSITY
+                    if cause >= 0:
+                        self.ps.state.kind[i] = EXCLUDED
+                        self.ps.state.v[i] = ti.Vector([0.0, 0.0])
+                        ti.atomic_add(self.excluded[cause], 1)
+                        n_new += 1
+                else:
+                    self._move_boundary(i, shift, tank_v)
+                    self.ps.state.rho[i] = ti.max(rho, rho0)
+        return n_new
+
+    @ti.func
+    def _move_boundary(self, i, shift, tank_v):
+        self.ps.state.x[i] = self.ps.bound_ref[self.ps.state.pid[i]] + ti.Vector([shift, 0.0])
+        self.ps.state.v[i] = ti.Vector([tank_v, 0.0])
+
+    @ti.kernel
+    def place_boundary(self, shift: float, tank_v: float):
+        """Put the boundary particles where the motion says at the start of a run."""
+        ti.loop_config(serialize=self.serial)
+        for i in range(self.ps.n):
+            kind = self.ps.state.kind[i]
+            if kind != FLUID and kind != EXCLUDED:
+                self._move_boundary(i, shift, tank_v)
+
+    def new_exclusions(self) -> list[int]:
+        return [int(n) for n in self.excluded.to_numpy()]

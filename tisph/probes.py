@@ -1,0 +1,98 @@
+"""Probes that move with the tank (SPEC section 7).
+
+- elevation: along a vertical line at a tank-frame x, the kernel-interpolated
+  fluid fraction phi(z) = sum_b (m_b / rho_b) W(|x - x_b|) is sampled every
+  dp/4; the free surface is the highest height where phi falls through 0.5
+  (linear interpolation between samples).  Reported as the elevation above the
+  still level, in m.  A lone droplet has phi < 0.5 at its centre (Wendland,
+  h = 1.3 dp: phi = 0.33), so spray does not count as surface.
+- pressure: the Shepard-normalised interpolation sum_b P_b W V_b / sum_b W V_b
+  over fluid neighbours of a tank-frame point, in Pa; 0 where no fluid is near
+  (sum W V < 0.1), i.e. the gauge pressure of air.
+"""
+
+import numpy as np
+import taichi as ti
+
+from . import kernels
+from .config import Probe
+from .scene import FLUID
+
+SURFACE_FRACTION = 0.5
+DRY_FRACTION = 0.1
+
+
+@ti.data_oriented
+class ProbeSet:
+    def __init__(self, ps, grid, prm, probes: list[Probe], tank_height: float, dp: float, still_level: float,
+                 real, serial: bool = False):
+        self.ps, self.grid, self.prm = ps, grid, prm
+        self.serial = serial
+        self.probes = probes
+        self.still_level = still_level
+        self.dz = 0.25 * dp
+        points, self.slices = [], []
+        for p in probes:
+            begin = len(points)
+            if p.type == "elevation":
+                zs = np.arange(0.0, tank_height + 0.5 * self.dz, self.dz)
+                points.extend((p.x, z) for z in zs)
+            else:
+                points.append((p.x, p.z))
+            self.slices.append(slice(begin, len(points)))
+        self.n_points = max(len(points), 1)
+        self.points = ti.Vector.field(2, real, self.n_points)
+        self.vol = ti.field(real, self.n_points)
+        self.pvol = ti.field(real, self.n_points)
+        if points:
+            self.points.from_numpy(np.array(points, dtype=float))
+
+    @property
+    def names(self) -> list[str]:
+        return [p.name for p in self.probes]
+
+    @ti.kernel
+    def _sample(self, models: ti.template(), shift: float):
+        h, m = self.prm.h[None], self.prm.m[None]
+        ti.loop_config(serialize=self.serial)
+        for k in range(self.n_points):
+            x = self.points[k] + ti.Vector([shift, 0.0])
+            vol, pvol = 0.0, 0.0
+            ix, iz = self.grid.cell_xz(x)
+            if self.grid.inside(ix, iz):
+                for dz in ti.static(range(-1, 2)):
+                    b0, b1 = self.grid.row_range(ix, iz + dz)
+                    for b in range(b0, b1):
+                        r = x - self.ps.state.x[b]
+                        r2 = r.dot(r)
+                        if self.ps.state.kind[b] == FLUID and r2 < 4.0 * h * h:
+                            wv = kernels.w(models.kernel, ti.sqrt(r2), h) * m / self.ps.state.rho[b]
+                            vol += wv
+                            pvol += wv * self.ps.p[b]
+            self.vol[k] = vol
+            self.pvol[k] = pvol
+
+    def measure(self, models, shift: float) -> list[float]:
+        """Probe values, in declaration order; the grid must be freshly sorted."""
+        if not self.probes:
+            return []
+        self._sample(models, shift)
+        vol, pvol = self.vol.to_numpy(), self.pvol.to_numpy()
+        values = []
+        for p, sl in zip(self.probes, self.slices):
+            if p.type == "elevation":
+                values.append(surface_height(vol[sl], self.dz) - self.still_level)
+            else:
+                values.append(float(pvol[sl][0] / vol[sl][0]) if vol[sl][0] >= DRY_FRACTION else 0.0)
+        return values
+
+
+def surface_height(phi: np.ndarray, dz: float) -> float:
+    """Highest z (samples at k dz) where phi falls through SURFACE_FRACTION; 0 if dry."""
+    wet = np.flatnonzero(phi >= SURFACE_FRACTION)
+    if wet.size == 0:
+        return 0.0
+    k = int(wet[-1])
+    if k == len(phi) - 1:
+        return k * dz
+    return (k + (phi[k] - SURFACE_FRACTION) / (phi[k] - phi[k + 1])) * dz

@@ -1,0 +1,182 @@
+"""The WCSPH solver: particles, neighbour grid, the fused force pass and the integrator."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import backend
+from .config import Settings
+from .forces import Interaction, Models, RuntimeParams
+from .grid import Grid
+from .integrators import Symplectic
+from .motion import motion_from_settings
+from .particles import Particles
+from .probes import ProbeSet
+from .scene import build_particles
+
+
+# On CPU a parallel loop costs ~0.1 ms to dispatch (thread-pool wake-ups, measured on a
+# 2-core VM); below these particle counts one thread is faster: for the force pass and the
+# integrator, and for the memory-bound neighbour sort.
+SERIAL_BELOW = 6000
+SERIAL_SORT_BELOW = 60000
+
+
+class Solver:
+    """Weakly compressible SPH in a moving 2-D tank (SPEC sections 3-6).
+
+    `step()` advances one Symplectic step with the variable time step; the
+    state stays on the device, Python only launches kernels and reads back the
+    time-step reductions.
+    """
+
+    def __init__(self, settings: Settings, arch: str = "cpu", precision: str = "f64"):
+        backend.init(arch, precision)
+        real = backend.real()
+        self.settings = settings
+        self.arch, self.precision = arch, precision
+        self.motion = motion_from_settings(settings)
+        self.initial = build_particles(settings)
+        self.particles = Particles(self.initial, real)
+        cpu, n = arch == "cpu", self.particles.n
+        serial = cpu and n < SERIAL_BELOW
+        self.grid = Grid(self.particles, *self._domain_box(), cell_size=2.0 * settings.h,
+                         stable=cpu, serial=cpu and n < SERIAL_SORT_BELOW)
+        self.models = Models.from_settings(settings)
+        self.prm = RuntimeParams(real)
+        self.set_runtime_params()
+        self.interaction = Interaction(self.particles, self.grid, self.prm, real, serial)
+        self.integrator = Symplectic(self.particles, self.grid, self.prm, serial)
+        self.probes = ProbeSet(self.particles, self.grid, self.prm, settings.probes, settings["tank.height"],
+                               settings.dp, self.initial.still_level, real, serial)
+        self.t = 0.0
+        self.steps = 0
+        self.dt = 0.0
+        self.dt_floor_steps = 0
+        self.excluded = [0, 0, 0]  # by cause, Symplectic.CAUSES
+        self.status, self.reason = "ok", ""
+        self._forces_fresh = False  # forces at the current state already evaluated
+        self.integrator.place_boundary(self.motion.position(0.0), self.motion.velocity(0.0))
+
+    # -- set-up -------------------------------------------------------------
+    def _domain_box(self):
+        s = self.settings
+        wall = s["boundary.layers"] * s.dp
+        margin = 2.0 * s.h
+        s_min, s_max = self.motion.extent(s["time.t_end"])
+        top = s["tank.height"] + wall + margin
+        if not s["tank.lid"]:
+            top += s["domain.margin_top"] * s["tank.height"]
+        lo = (-wall + s_min - margin, -wall - margin)
+        hi = (s["tank.length"] + wall + s_max + margin, top)
+        return lo, hi
+
+    def set_runtime_params(self) -> None:
+        """Copy the numeric settings into the kernels' 0-D fields (no recompile)."""
+        s = self.settings
+        h = s.h
+        self.prm.set(h=h, m=s["physics.rho0"] * s.dp ** 2, rho0=s["physics.rho0"], c0=s.c0,
+                     gamma=s["physics.gamma"], g=s["physics.gravity"], alpha=s["physics.alpha"],
+                     alpha_bound=s["physics.visco_bound_factor"], delta=s["physics.delta"],
+                     eta2=0.01 * h * h, rho_min=s["domain.rho_min"], rho_max=s["domain.rho_max"])
+        self.dt_min = s["time.coefdtmin"] * h / s.c0
+
+    # -- stepping -----------------------------------------------------------
+    def _evaluate(self) -> None:
+        """Sort the particles into the grid, then the fused force pass."""
+        self.grid.sort()
+        self.interaction.evaluate(self.models)
+
+    def _time_step(self) -> float:
+        dt = self.interaction.time_step(self.settings["time.cfl"])
+        if not math.isfinite(dt) or dt <= 0.0:
+            return float("nan")
+        if dt < self.dt_min:
+            self.dt_floor_steps += 1
+            return self.dt_min
+        return dt
+
+    def step(self) -> bool:
+        """One Symplectic step (DualSPHysics' ComputeStep_Sym); False once the run is unstable."""
+        if self.status != "ok":
+            return False
+        motion, t = self.motion, self.t
+        if not self._forces_fresh:
+            self._evaluate()  # forces at level n
+        self._forces_fresh = False
+        dt = self._time_step()  # CFL limit from those forces
+        if math.isnan(dt):
+            return self._fail("the time step is not finite (forces blew up)")
+        self.integrator.predictor(dt, motion.position(t + 0.5 * dt), motion.velocity(t + 0.5 * dt))
+        self._evaluate()  # forces at level n + 1/2
+        n_new = self.integrator.corrector(dt, motion.position(t + dt), motion.velocity(t + dt))
+        self.t, self.dt, self.steps = t + dt, dt, self.steps + 1
+        return self._check_exclusions() if n_new else True
+
+    def _check_exclusions(self) -> bool:
+        new = self.integrator.new_exclusions()
+        if any(new):
+            self.excluded = [a + b for a, b in zip(self.excluded, new)]
+            limit = self.settings["domain.excluded_max"] * ps_fluid(self)
+            if sum(self.excluded) > limit:
+                causes = ", ".join(f"{n} {c}" for n, c in zip(self.excluded, Symplectic.CAUSES) if n)
+                return self._fail(f"{sum(self.excluded)} fluid particles excluded ({causes}), "
+                                  f"more than domain.excluded_max = {self.settings['domain.excluded_max']:g}")
+        return True
+
+    def _fail(self, reason: str) -> bool:
+        self.status = "unstable"
+        self.reason = f"{reason} at step {self.steps}, t = {self.t:.6g} s"
+        return False
+
+    # -- measuring ----------------------------------------------------------
+    def tank_x(self) -> float:
+        return self.motion.position(self.t)
+
+    def measure(self) -> list[float]:
+        """Probe values at the current time, in the scene's declaration order."""
+        self._evaluate()
+        self._forces_fresh = True
+        return self.probes.measure(self.models, self.tank_x())
+
+    def save_state(self) -> dict:
+        return {"particles": self.particles.snapshot(), "t": self.t, "steps": self.steps, "dt": self.dt,
+                "dt_floor_steps": self.dt_floor_steps, "excluded": list(self.excluded),
+                "status": self.status, "reason": self.reason}
+
+    def load_state(self, saved: dict) -> None:
+        self.particles.restore(saved["particles"])
+        for key in ("t", "steps", "dt", "dt_floor_steps", "status", "reason"):
+            setattr(self, key, saved[key])
+        self.excluded = list(saved["excluded"])
+        self._forces_fresh = False
+
+    def warm_up(self) -> None:
+        """Compile every kernel by taking one step and measuring, then restore the state."""
+        saved = self.save_state()
+        self.step()
+        self.measure()
+        self.load_state(saved)
+
+    # -- figures ------------------------------------------------------------
+    @property
+    def n_particles(self) -> int:
+        return self.particles.n
+
+    def active_fluid(self) -> int:
+        return ps_fluid(self) - sum(self.excluded)
+
+    def bytes_per_particle(self) -> float:
+        extra = self.grid.bytes() + 8 * 3 * self.probes.n_points
+        return self.particles.bytes_per_particle() + extra / self.particles.n
+
+    def fluid_state(self) -> dict[str, np.ndarray]:
+        """Fluid particles by id: x, v, rho, kind (for tests and analysis)."""
+        d = self.particles.by_id()
+        keep = d["pid"] >= self.particles.n_boundary
+        return {k: a[keep] for k, a in d.items()}
+
+
+def ps_fluid(solver: Solver) -> int:
+    return solver.particles.n_fluid
