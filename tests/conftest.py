@@ -1,0 +1,38 @@
+"""Shared test set-up: Taichi on CPU in f64, and small scenes built from dicts."""
+import copy
+from pathlib import Path
+
+import pytest
+
+from tisph import backend
+from tisph.config import settings_from_dict
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENES = ROOT / "scenes"
+
+backend.init("cpu", "f64")
+
+
+def merge(base: dict, extra: dict) -> dict:
+    out = copy.deepcopy(base)
+    for k, v in extra.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = merge(out[k], v)
+        else:
+            out[k] = v
+    return out
+
+
+SMALL_TANK = {
+    "tank": {"length": 0.3, "height": 0.3, "lid": False},
+    "fluid": {"depth": 0.2},
+    "resolution": {"dp": 0.01},
+    "physics": {"alpha": 0.02},
+}
+
+
+@pytest.fixture
+def small_settings():
+    def make(**sections):
+        return settings_from_dict(merge(SMALL_TANK, sections))
+    return make

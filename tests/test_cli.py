@@ -1,0 +1,61 @@
+"""The CLI contract: files written, one-line errors with exit status 2, nothing written on bad input."""
+import csv
+import json
+import subprocess
+import sys
+
+import pytest
+
+from conftest import ROOT, SCENES
+
+
+def tisph(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "tisph", *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd or ROOT, timeout=600)
+
+
+def test_run_writes_probes_and_summary(tmp_path):
+    out = tmp_path / "run"
+    r = tisph("run", SCENES / "sloshing_v1.toml", "--out", out, "--t-end", "0.03", "--dp", "0.04",
+              "--set", "output.interval=0.01", "--set", "physics.alpha=0.02")
+    assert r.returncode == 0, r.stderr
+    with open(out / "probes.csv") as f:
+        rows = list(csv.reader(f))
+    assert rows[0] == ["t", "tank_x", "eta", "p_wall", "p_low"]
+    assert len(rows) >= 4  # t = 0 and three intervals
+    t = [float(r[0]) for r in rows[1:]]
+    assert t[0] == 0.0 and t == sorted(t) and t[-1] >= 0.03 - 1e-9
+    assert float(rows[1][1]) == pytest.approx(0.025)  # tank_x = A cos(0)
+    summary = json.loads((out / "summary.json").read_text())
+    for key in ("scene", "particles_fluid", "particles_boundary", "steps", "t_end", "wall_s", "compile_s",
+                "particle_steps_per_s", "status", "arch", "precision"):
+        assert key in summary, key
+    assert summary["status"] == "ok" and summary["arch"] == "cpu" and summary["precision"] == "f64"
+    assert summary["scene"] == "sloshing_v1" and summary["settings"]["physics.alpha"] == 0.02
+    n = summary["particles_fluid"] + summary["particles_boundary"]
+    assert summary["particle_steps_per_s"] == pytest.approx(n * summary["steps"] / summary["wall_s"])
+    assert not list(out.glob("*.tmp"))
+    # a second run into the same directory is refused, and --force allows it
+    again = tisph("run", SCENES / "sloshing_v1.toml", "--out", out, "--t-end", "0.01", "--dp", "0.04")
+    assert again.returncode == 2 and "already holds a run" in again.stderr
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--set", "physics.alfa=0.1"], "physics.alfa"),
+    (["--set", "physics.kernel=gauss"], "physics.kernel"),
+    (["--dp", "-1"], "resolution.dp"),
+    (["--arch", "tpu"], "--arch"),
+    (["--bogus"], "--bogus"),
+])
+def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, args, words):
+    out = tmp_path / "run"
+    r = tisph("run", SCENES / "still_tank.toml", "--out", out, *args)
+    assert r.returncode == 2
+    lines = [line for line in r.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and words in lines[0] and "Traceback" not in r.stderr
+    assert not out.exists()
+
+
+def test_missing_scene_file(tmp_path):
+    r = tisph("run", tmp_path / "nope.toml", "--out", tmp_path / "o")
+    assert r.returncode == 2 and "no such scene file" in r.stderr

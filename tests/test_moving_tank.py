@@ -1,0 +1,28 @@
+"""A moving tank: boundary particles follow S(t) exactly; fluid mass is conserved."""
+import numpy as np
+import pytest
+
+from tisph.motion import Sinusoid
+from tisph.solver import Solver
+
+
+def test_boundary_follows_the_motion_and_mass_is_conserved(small_settings):
+    s = small_settings(motion={"type": "sinusoid", "amplitude": 0.01, "period": 0.5})
+    solver = Solver(s)
+    nb = solver.particles.n_boundary
+    ref = solver.initial.x[:nb]
+    motion = Sinusoid(0.01, 0.5)
+    volume0 = np.sum(solver.particles.n_fluid * 0 + 1000.0 * 0.01 ** 2 / solver.fluid_state()["rho"])
+    while solver.t < 0.15 and solver.step():
+        pass
+    d = solver.particles.by_id()
+    shift = motion.position(solver.t)
+    assert abs(shift - 0.01) > 1e-3  # the tank has really moved
+    np.testing.assert_allclose(d["x"][:nb, 0], ref[:, 0] + shift, rtol=0, atol=1e-14)
+    np.testing.assert_array_equal(d["x"][:nb, 1], ref[:, 1])
+    np.testing.assert_allclose(d["v"][:nb, 0], motion.velocity(solver.t), rtol=1e-12)
+    f = solver.fluid_state()
+    assert solver.status == "ok" and solver.active_fluid() == solver.particles.n_fluid
+    volume = np.sum(1000.0 * 0.01 ** 2 / f["rho"])
+    assert volume == pytest.approx(volume0, rel=0.01)  # mass fixed, density consistent
+    assert np.abs(f["v"][:, 0]).max() > 1e-3  # the fluid feels the walls
