@@ -12,7 +12,7 @@ def test_defaults_validate():
 @pytest.mark.parametrize("data, words", [
     ({"physics": {"alpah": 0.1}}, ["physics.alpah", "did you mean 'physics.alpha'"]),
     ({"phisics": {"alpha": 0.1}}, ["[phisics]", "did you mean 'physics'"]),
-    ({"physics": {"alpha": -1.0}}, ["physics.alpha", "-1", "[0, inf]"]),
+    ({"physics": {"alpha": -1.0}}, ["physics.alpha", "-1", "[0, inf)"]),
     ({"physics": {"kernel": "gaussian"}}, ["physics.kernel", "'gaussian'", "'wendland'"]),
     ({"physics": {"kernel": "wendlnd"}}, ["did you mean 'wendland'"]),
     ({"time": {"cfl": 0.0}}, ["time.cfl", "(0, 1]"]),

@@ -36,7 +36,19 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="override any scene key, e.g. --set physics.alpha=0.05 (repeatable)")
     r.add_argument("--force", action="store_true", help="overwrite an output directory that holds a run")
+    sub.add_parser("keys", help="list every scene key with its default, unit and allowed values")
     return p
+
+
+def cmd_keys(args) -> int:
+    from .config import PARAMS
+
+    print("| key | default | unit | allowed | meaning |")
+    print("| --- | --- | --- | --- | --- |")
+    for p in PARAMS:
+        default = str(p.default).lower() if p.kind is bool else repr(p.default) if p.kind is str else p.default
+        print(f"| `{p.key}` | {default} | {p.unit} | {p.allowed()} | {p.doc} |")
+    return 0
 
 
 def _overrides(args) -> dict:
@@ -83,7 +95,7 @@ def cmd_run(args) -> int:
 def main(argv=None) -> int:
     try:
         args = _parser().parse_args(argv)
-        return cmd_run(args)
+        return {"run": cmd_run, "keys": cmd_keys}[args.command](args)
     except ConfigError as e:
         print(f"tisph: error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT

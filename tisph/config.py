@@ -40,13 +40,13 @@ class Param:
     def allowed(self) -> str:
         if self.choices:
             return "one of " + ", ".join(repr(c) for c in self.choices)
-        lo = "(" if self.low_open else "["
-        hi = ")" if self.high_open else "]"
+        lo = "(" if self.low_open or self.low is None else "["
+        hi = ")" if self.high_open or self.high is None else "]"
         a = "-inf" if self.low is None else f"{self.low:g}"
         b = "inf" if self.high is None else f"{self.high:g}"
         if self.kind in (float, int):
             return f"a{'n integer' if self.kind is int else ' number'} in {lo}{a}, {b}{hi}"
-        return f"a {self.kind.__name__}"
+        return "true or false" if self.kind is bool else "text"
 
     def check(self, value: Any, where: str) -> Any:
         """Return `value` converted to this parameter's type, or raise ConfigError."""
@@ -95,8 +95,8 @@ PARAMS: tuple[Param, ...] = (
     P("fluid", "x_max", float, -1.0, "m", doc="right edge of the fluid block; -1 means the tank length"),
     P("baffle", "enabled", bool, False, doc="vertical plate standing on the tank bottom"),
     P("baffle", "x", float, -1.0, "m", doc="baffle centre (tank frame); -1 means the tank centre"),
-    P("baffle", "height", float, 0.3, "m", 0.0, None, low_open=True),
-    P("baffle", "thickness", float, 0.025, "m", 0.0, None, low_open=True),
+    P("baffle", "height", float, 0.3, "m", 0.0, None, low_open=True, doc="height above the tank bottom"),
+    P("baffle", "thickness", float, 0.025, "m", 0.0, None, low_open=True, doc="thickness along x"),
     P("motion", "type", str, "none", choices=("none", "sinusoid", "file"),
       doc="tank motion: none, S(t) = A cos(2 pi t / T), or (t, x) rows from a file"),
     P("motion", "amplitude", float, 0.0, "m", 0.0, None, doc="A of S(t) = A cos(2 pi t / T)"),
@@ -104,28 +104,31 @@ PARAMS: tuple[Param, ...] = (
     P("motion", "file", str, "", doc="CSV of t, x rows (s, m), relative to the scene file"),
     P("resolution", "dp", float, 0.008, "m", 0.0, None, low_open=True, doc="particle spacing"),
     P("resolution", "coefh", float, 0.91924, "", 0.5, 2.0, doc="h = coefh sqrt(2) dp (DualSPHysics)"),
-    P("physics", "rho0", float, 1000.0, "kg/m^3", 0.0, None, low_open=True),
+    P("physics", "rho0", float, 1000.0, "kg/m^3", 0.0, None, low_open=True, doc="reference density"),
     P("physics", "gravity", float, 9.81, "m/s^2", 0.0, None, doc="magnitude of g, pointing -z"),
     P("physics", "gamma", float, 7.0, "", 1.0, None, doc="Tait exponent"),
     P("physics", "coefsound", float, 20.0, "", 0.0, None, low_open=True,
       doc="c0 = coefsound sqrt(g h_swl)"),
-    P("physics", "kernel", str, "wendland", choices=("wendland", "cubic")),
-    P("physics", "eos", str, "tait", choices=("tait", "linear")),
-    P("physics", "viscosity", str, "artificial", choices=("artificial",)),
+    P("physics", "kernel", str, "wendland", choices=("wendland", "cubic"), doc="smoothing kernel"),
+    P("physics", "eos", str, "tait", choices=("tait", "linear"), doc="equation of state"),
+    P("physics", "viscosity", str, "artificial", choices=("artificial",), doc="viscosity model"),
     P("physics", "alpha", float, 0.01, "", 0.0, None, doc="Monaghan artificial viscosity"),
     P("physics", "visco_bound_factor", float, 1.0, "", 0.0, None,
       doc="multiplies alpha for fluid-boundary pairs (DualSPHysics ViscoBoundFactor)"),
-    P("physics", "density_diffusion", str, "molteni", choices=("none", "molteni")),
+    P("physics", "density_diffusion", str, "molteni", choices=("none", "molteni"),
+      doc="density diffusion: none or Molteni & Colagrossi 2009"),
     P("physics", "delta", float, 0.1, "", 0.0, None, doc="delta-SPH coefficient"),
-    P("time", "t_end", float, 10.0, "s", 0.0, None, low_open=True),
-    P("time", "cfl", float, 0.2, "", 0.0, 1.0, low_open=True),
+    P("time", "t_end", float, 10.0, "s", 0.0, None, low_open=True, doc="simulated time"),
+    P("time", "cfl", float, 0.2, "", 0.0, 1.0, low_open=True, doc="Courant number of the variable dt"),
     P("time", "coefdtmin", float, 0.05, "", 0.0, 1.0, low_open=True,
       doc="dt floor = coefdtmin h / c0"),
-    P("time", "integrator", str, "symplectic", choices=("symplectic",)),
+    P("time", "integrator", str, "symplectic", choices=("symplectic",), doc="time integration"),
     P("output", "interval", float, 0.01, "s", 0.0, None, low_open=True, doc="probe row interval"),
     P("boundary", "layers", int, 3, "", 1, 8, doc="layers of dynamic boundary particles"),
-    P("domain", "rho_min", float, 700.0, "kg/m^3", 0.0, None, low_open=True),
-    P("domain", "rho_max", float, 1300.0, "kg/m^3", 0.0, None, low_open=True),
+    P("domain", "rho_min", float, 700.0, "kg/m^3", 0.0, None, low_open=True,
+      doc="fluid below this density is excluded (RhopOutMin)"),
+    P("domain", "rho_max", float, 1300.0, "kg/m^3", 0.0, None, low_open=True,
+      doc="fluid above this density is excluded (RhopOutMax)"),
     P("domain", "excluded_max", float, 0.01, "", 0.0, 1.0,
       doc="fraction of fluid particles that may be excluded before the run stops"),
     P("domain", "margin_top", float, 0.5, "", 0.0, None,

@@ -1,0 +1,57 @@
+"""The batch run: progress on terminals only, failure reported as status, motion from a file."""
+import io
+import json
+
+import numpy as np
+import pytest
+
+from tisph.motion import Sinusoid
+from tisph.runner import Progress, run
+from tisph.solver import Solver
+
+
+class FakeTerminal(io.StringIO):
+    def isatty(self):
+        return True
+
+
+def test_progress_shows_time_rate_and_time_left_on_a_terminal_only():
+    term = FakeTerminal()
+    p = Progress(10.0, term, every_s=0.0)
+    p.update(2.5, 100)
+    p.close()
+    text = term.getvalue()
+    assert "t = 2.500 / 10 s" in text and "steps 100" in text and "steps/s" in text and "left" in text
+    pipe = io.StringIO()
+    q = Progress(10.0, pipe, every_s=0.0)
+    q.update(2.5, 100)
+    q.close()
+    assert pipe.getvalue() == ""
+
+
+def test_a_failing_run_is_reported_unstable_with_cause_step_and_time(small_settings, tmp_path):
+    # a density ceiling the hydrostatic column already exceeds at the bottom: excluded at once
+    s = small_settings(domain={"rho_max": 1000.5}, time={"t_end": 0.05},
+                       probes=[{"name": "p", "type": "pressure", "x": 0.15, "z": 0.05}])
+    summary = run(s, tmp_path, progress_stream=io.StringIO())
+    assert summary["status"] == "unstable"
+    assert "density outside" in summary["reason"] and "step 1" in summary["reason"]
+    assert summary["steps"] == 1 and summary["particles_excluded"] > 0.01 * summary["particles_fluid"]
+    assert json.loads((tmp_path / "summary.json").read_text())["status"] == "unstable"
+
+
+def test_motion_file_reproduces_the_sinusoid(small_settings, tmp_path):
+    motion = Sinusoid(0.01, 0.4)
+    t = np.linspace(0.0, 0.2, 2001)
+    table = tmp_path / "motion.csv"
+    np.savetxt(table, np.column_stack([t, [motion.position(x) for x in t]]), delimiter=",", header="t,x")
+    results = []
+    for m in ({"type": "sinusoid", "amplitude": 0.01, "period": 0.4}, {"type": "file", "file": str(table)}):
+        solver = Solver(small_settings(motion=m))
+        while solver.t < 0.1 and solver.step():
+            pass
+        results.append(solver.fluid_state()["v"])
+    scale = np.abs(results[0]).max()
+    assert scale > 1e-3
+    # piecewise-linear position: velocity differs from the sinusoid by O(dt_table^2)
+    assert np.abs(results[0] - results[1]).max() < 0.02 * scale
