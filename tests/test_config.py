@@ -2,9 +2,13 @@ import pytest
 
 from tisph.config import ConfigError, load_settings, parse_override, settings_from_dict
 
+from conftest import merge
+
+BASE = {"tank": {"length": 1.73, "height": 1.15}, "fluid": {"depth": 0.6}}
+
 
 def test_defaults_validate():
-    s = settings_from_dict({})
+    s = settings_from_dict(BASE)
     assert s["physics.kernel"] == "wendland" and s.dp == 0.008
     assert s.h == pytest.approx(0.91924 * 2 ** 0.5 * 0.008)
 
@@ -30,7 +34,7 @@ def test_defaults_validate():
 ])
 def test_bad_settings_name_the_key(data, words):
     with pytest.raises(ConfigError) as e:
-        settings_from_dict(data)
+        settings_from_dict(merge(BASE, data))
     message = str(e.value)
     assert "\n" not in message
     for w in words:
@@ -47,7 +51,7 @@ def test_overrides_parse_toml_values_and_bare_words():
 
 def test_overrides_are_validated_like_the_file(tmp_path):
     scene = tmp_path / "s.toml"
-    scene.write_text("[physics]\nalpha = 0.01\n")
+    scene.write_text("[tank]\nlength = 1.0\nheight = 0.5\n[fluid]\ndepth = 0.2\n[physics]\nalpha = 0.01\n")
     assert load_settings(scene, {"physics.alpha": 0.2})["physics.alpha"] == 0.2
     with pytest.raises(ConfigError, match="physics.alfa"):
         load_settings(scene, {"physics.alfa": 0.2})

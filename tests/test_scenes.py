@@ -19,7 +19,7 @@ def test_the_thesis_scenes_are_shipped():
 
 @pytest.mark.parametrize("name", SCENE_FILES)
 def test_scene_runs_a_few_steps(name):
-    s = load_settings(SCENES / name, {"resolution.dp": 0.04})
+    s = load_settings(SCENES / name, {"resolution.dp": 0.025})  # the baffle is one particle thick
     solver = Solver(s)
     for _ in range(3):
         assert solver.step(), solver.reason

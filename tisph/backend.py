@@ -18,6 +18,11 @@ _current: tuple[str, str] | None = None
 
 
 def cuda_available() -> bool:
+    """True where a CUDA driver is present and Taichi can use it."""
+    import ctypes.util
+
+    if ctypes.util.find_library("cuda") is None:  # no driver: do not let Taichi probe (it logs)
+        return False
     try:
         from taichi.lang.misc import is_arch_supported
         return bool(is_arch_supported(ti.cuda))

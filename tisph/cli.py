@@ -68,6 +68,8 @@ def _check_out_dir(out: Path, force: bool) -> None:
     if out.is_dir() and not force and any((out / f).exists() for f in RUN_FILES):
         raise ConfigError(f"--out {out}: already holds a run; use --force to overwrite it")
     parent = out if out.exists() else next((p for p in out.parents if p.exists()), Path("."))
+    if not parent.is_dir():
+        raise ConfigError(f"--out {out}: {parent} is a file, not a directory")
     if not os.access(parent, os.W_OK):
         raise ConfigError(f"--out {out}: not writable")
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import os
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -24,7 +25,7 @@ class Param:
     section: str
     name: str
     kind: type  # float, int, bool or str
-    default: Any
+    default: Any  # None: the key is required
     unit: str = ""
     low: float | None = None  # inclusive unless low_open
     high: float | None = None  # inclusive unless high_open
@@ -87,10 +88,10 @@ P = Param
 PARAMS: tuple[Param, ...] = (
     P("scene", "name", str, "unnamed", doc="name written to outputs"),
     P("scene", "description", str, "", doc="free text"),
-    P("tank", "length", float, 1.73, "m", 0.0, None, low_open=True, doc="inner length L"),
-    P("tank", "height", float, 1.15, "m", 0.0, None, low_open=True, doc="inner height H"),
+    P("tank", "length", float, None, "m", 0.0, None, low_open=True, doc="inner length L"),
+    P("tank", "height", float, None, "m", 0.0, None, low_open=True, doc="inner height H"),
     P("tank", "lid", bool, True, doc="close the tank with a top wall"),
-    P("fluid", "depth", float, 0.6, "m", 0.0, None, low_open=True, doc="still-water depth of the fluid block"),
+    P("fluid", "depth", float, None, "m", 0.0, None, low_open=True, doc="still-water depth of the fluid block"),
     P("fluid", "x_min", float, 0.0, "m", 0.0, None, doc="left edge of the fluid block (tank frame)"),
     P("fluid", "x_max", float, -1.0, "m", doc="right edge of the fluid block; -1 means the tank length"),
     P("baffle", "enabled", bool, False, doc="vertical plate standing on the tank bottom"),
@@ -244,7 +245,16 @@ def settings_from_dict(data: dict, overrides: dict[str, Any] | None = None, wher
         values[key] = value
     checked = {}
     for p in PARAMS:
-        checked[p.key] = p.check(values[p.key], where) if p.key in values else p.default
+        if p.key in values:
+            checked[p.key] = p.check(values[p.key], where)
+        elif p.default is None:
+            raise ConfigError(f"{where}missing required key {p.key} ({p.unit}, {p.allowed()}: {p.doc})")
+        else:
+            checked[p.key] = p.default
+    if checked["motion.type"] == "sinusoid":
+        for key in ("motion.amplitude", "motion.period"):
+            if key not in values:
+                raise ConfigError(f"{where}missing key {key}: required when motion.type = 'sinusoid'")
     settings = Settings(checked, _parse_probes(probes_raw, where))
     check_consistency(settings, where)
     return settings
@@ -303,13 +313,43 @@ def check_consistency(s: Settings, where: str = "") -> None:
             raise ConfigError(f"{where}baffle.x = {s.baffle_x:g}: the baffle must lie inside the tank (0, {L:g})")
         if v["baffle.height"] >= H:
             raise ConfigError(f"{where}baffle.height = {v['baffle.height']:g}: must be below tank.height = {H:g}")
-        if v["baffle.thickness"] < 0.5 * dp:
-            raise ConfigError(f"{where}baffle.thickness = {v['baffle.thickness']:g}: thinner than half a particle "
+        if v["baffle.thickness"] < dp * (1 - 1e-9):
+            raise ConfigError(f"{where}baffle.thickness = {v['baffle.thickness']:g}: thinner than a particle "
                               f"(resolution.dp = {dp:g})")
     if v["motion.type"] == "file" and not v["motion.file"]:
         raise ConfigError(f"{where}motion.file: required when motion.type = 'file'")
+    check_memory(s, where)
     for p in s.probes:
         inside_z = 0.0 <= p.z <= H
         if not (0.0 <= p.x <= L) or not inside_z:
             raise ConfigError(f"{where}probe {p.name!r} at (x={p.x:g}, z={p.z:g}): outside the tank "
                               f"[0, {L:g}] x [0, {H:g}]")
+
+
+BYTES_PER_PARTICLE = 260  # f64 fields, sort buffer included (summary.json reports the real figure)
+
+
+def estimated_particles(s: Settings) -> int:
+    v = s.values
+    dp, layers = s.dp, v["boundary.layers"]
+    fluid = (s.fluid_x_max - v["fluid.x_min"]) * v["fluid.depth"] / dp ** 2
+    perimeter = 2 * (v["tank.length"] + v["tank.height"]) + 8 * layers * dp
+    return int(fluid + perimeter * layers / dp)
+
+
+def physical_memory() -> int | None:
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def check_memory(s: Settings, where: str = "") -> None:
+    """Refuse a dp so small that the particles would not fit in memory, before allocating."""
+    n = estimated_particles(s)
+    need = n * BYTES_PER_PARTICLE
+    have = physical_memory()
+    if n >= 2 ** 31 - 1 or (have is not None and need > 0.8 * have):
+        have_text = f"; this machine has {have / 2 ** 30:.1f} GiB" if have else ""
+        raise ConfigError(f"{where}resolution.dp = {s.dp:g}: about {n:.3g} particles would need "
+                          f"{need / 2 ** 30:.1f} GiB{have_text}")
