@@ -27,17 +27,31 @@ def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="tisph", description="Weakly compressible SPH sloshing in moving 2-D tanks (Taichi).")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     r = sub.add_parser("run", help="run a scene headless; write probes.csv and summary.json")
-    r.add_argument("scene", help="scene file (TOML), e.g. scenes/sloshing_v1.toml")
-    r.add_argument("--out", required=True, help="output directory")
+    r.add_argument("scene", nargs="?", help="scene file (TOML), e.g. scenes/sloshing_v1.toml")
+    r.add_argument("--out", help="output directory")
+    r.add_argument("--resume", metavar="DIR", help="continue the stopped run in DIR from its checkpoint "
+                   "(its settings are kept; only --t-end may extend it)")
     r.add_argument("--t-end", type=float, help="simulated time, s (overrides time.t_end)")
     r.add_argument("--dp", type=float, help="particle spacing, m (overrides resolution.dp)")
-    r.add_argument("--arch", default="cpu", help="cpu (default) or cuda")
+    r.add_argument("--arch", default=None, help="cpu (default) or cuda")
     r.add_argument("--precision", default="f64", help="f64 (default) or f32")
     r.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="override any scene key, e.g. --set physics.alpha=0.05 (repeatable)")
     r.add_argument("--force", action="store_true", help="overwrite an output directory that holds a run")
     sub.add_parser("keys", help="list every scene key with its default, unit and allowed values")
+    i = sub.add_parser("inspect", help="print what a snapshot file (snapshots.h5) holds")
+    i.add_argument("file")
     return p
+
+
+def cmd_inspect(args) -> int:
+    from .snapshots import SnapshotError, describe
+
+    try:
+        print(describe(Path(args.file)))
+    except SnapshotError as e:
+        raise ConfigError(str(e)) from None
+    return 0
 
 
 def cmd_keys(args) -> int:
@@ -74,20 +88,51 @@ def _check_out_dir(out: Path, force: bool) -> None:
         raise ConfigError(f"--out {out}: not writable")
 
 
+def _resumed_run(args):
+    from .runner import Run
+    from .snapshots import SnapshotError
+
+    if args.scene or args.dp is not None or args.set or (args.out and Path(args.out) != Path(args.resume)):
+        raise ConfigError("--resume DIR: continues with the stopped run's own settings; give no scene, "
+                          "--out, --dp or --set (only --t-end)")
+    try:
+        return Run.resume(Path(args.resume), t_end=args.t_end,
+                          arch=args.arch if args.arch_given else None)
+    except SnapshotError as e:
+        raise ConfigError(f"--resume {args.resume}: {e}") from None
+
+
 def cmd_run(args) -> int:
     from . import backend
+    from .runner import Run
 
-    settings = load_settings(args.scene, _overrides(args))
-    out = Path(args.out)
-    _check_out_dir(out, args.force)
-    backend.init(args.arch, args.precision)
-    from .motion import motion_from_settings
-    from .runner import run
+    args.arch_given = args.arch is not None
+    args.arch = args.arch or "cpu"
+    if args.resume:
+        run = _resumed_run(args)
+        if args.t_end is not None:
+            from .config import PARAM_BY_KEY
 
-    motion_from_settings(settings)  # a bad motion file is an input error: find it before writing
-    summary = run(settings, out, arch=args.arch, precision=args.precision)
+            PARAM_BY_KEY["time.t_end"].check(args.t_end, "--t-end: ")
+        backend.init(run.arch, run.precision)
+    else:
+        if not args.scene or not args.out:
+            raise ConfigError("run: give a scene file and --out DIR (or --resume DIR)")
+        settings = load_settings(args.scene, _overrides(args))
+        out = Path(args.out)
+        _check_out_dir(out, args.force)
+        backend.init(args.arch, args.precision)
+        from .motion import motion_from_settings
+
+        motion_from_settings(settings)  # a bad motion file is an input error: find it before writing
+        run = Run(settings, out, arch=args.arch, precision=args.precision)
+    summary = run.execute()
     keys = ("status", "steps", "t_end", "wall_s", "compile_s", "particle_steps_per_s")
     print(json.dumps({k: summary[k] for k in keys}))
+    if run.signal_received is not None:
+        print(f"tisph: interrupted at t = {summary['t_end']:.6g} s; a checkpoint is in {run.out_dir}; "
+              f"continue with: tisph run --resume {run.out_dir}", file=sys.stderr)
+        return 128 + int(run.signal_received)
     if summary["status"] != "ok":
         print(f"tisph: run {summary['status']}: {summary['reason']}", file=sys.stderr)
         return EXIT_UNSTABLE
@@ -97,8 +142,15 @@ def cmd_run(args) -> int:
 def main(argv=None) -> int:
     try:
         args = _parser().parse_args(argv)
-        return {"run": cmd_run, "keys": cmd_keys}[args.command](args)
+        return {"run": cmd_run, "keys": cmd_keys, "inspect": cmd_inspect}[args.command](args)
     except ConfigError as e:
+        print(f"tisph: error: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except ValueError as e:  # SnapshotError: a run directory that cannot be resumed
+        from .snapshots import SnapshotError
+
+        if not isinstance(e, SnapshotError):
+            raise
         print(f"tisph: error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:

@@ -171,6 +171,14 @@ class Solver:
         extra = self.grid.bytes() + 8 * 3 * self.probes.n_points
         return self.particles.bytes_per_particle() + extra / self.particles.n
 
+    def snapshot_fields(self) -> dict[str, np.ndarray]:
+        """Particle arrays in id order for a snapshot (pressure as of the last evaluation)."""
+        d = self.particles.state.to_numpy()
+        order = np.argsort(d["pid"])
+        p = self.particles.p.to_numpy()[order]
+        return {"x": d["x"][order], "v": d["v"][order], "rho": d["rho"][order], "p": p,
+                "kind": d["kind"][order].astype(np.int8), "id": d["pid"][order].astype(np.int32)}
+
     def fluid_state(self) -> dict[str, np.ndarray]:
         """Fluid particles by id: x, v, rho, kind (for tests and analysis)."""
         d = self.particles.by_id()
