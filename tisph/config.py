@@ -142,8 +142,9 @@ PARAMS: tuple[Param, ...] = (
 PARAM_BY_KEY = {p.key: p for p in PARAMS}
 SECTIONS = sorted({p.section for p in PARAMS} | {"probes"})
 
-PROBE_KEYS = {"name": str, "type": str, "x": float, "z": float}
+PROBE_KEYS = {"name": str, "type": str, "x": float, "z": float, "method": str}
 PROBE_TYPES = ("elevation", "pressure")
+ELEVATION_METHODS = ("fraction", "max_particle")
 
 
 @dataclass(frozen=True)
@@ -152,6 +153,7 @@ class Probe:
     type: str  # "elevation" or "pressure"
     x: float  # tank frame, m
     z: float = 0.0  # tank frame, m (pressure probes)
+    method: str = "fraction"  # elevation probes: "fraction" or "max_particle"
 
 
 @dataclass
@@ -288,10 +290,16 @@ def _parse_probes(raw, where: str) -> list[Probe]:
                               + ", ".join(map(repr, PROBE_TYPES)) + _did_you_mean(str(item["type"]), PROBE_TYPES))
         if item["type"] == "pressure" and "z" not in item:
             raise ConfigError(f"{tag}: a pressure probe needs z")
+        method = item.get("method", "fraction")
+        if item["type"] == "pressure" and "method" in item:
+            raise ConfigError(f"{tag}.method: only elevation probes have a method")
+        if method not in ELEVATION_METHODS:
+            raise ConfigError(f"{tag}.method = {method!r}: must be one of "
+                              + ", ".join(map(repr, ELEVATION_METHODS)) + _did_you_mean(str(method), ELEVATION_METHODS))
         for k in ("x", "z"):
             if k in item and (isinstance(item[k], bool) or not isinstance(item[k], (int, float))):
                 raise ConfigError(f"{tag}.{k} = {item[k]!r}: must be a number (m)")
-        probes.append(Probe(item["name"], item["type"], float(item["x"]), float(item.get("z", 0.0))))
+        probes.append(Probe(item["name"], item["type"], float(item["x"]), float(item.get("z", 0.0)), method))
     return probes
 
 

@@ -6,6 +6,12 @@
   (linear interpolation between samples).  Reported as the elevation above the
   still level, in m.  A lone droplet has phi < 0.5 at its centre (Wendland,
   h = 1.3 dp: phi = 0.33), so spray does not count as surface.
+- elevation, method "max_particle" (the thesis' Algorithm 1, for comparison): the
+  highest fluid particle within dp of the probe's x (tank frame) among those
+  whose density says they are near the surface (rho - rho0 < rho0 g 2 dp / c0^2,
+  i.e. hydrostatically within two particle layers of it), plus dp/2; the window
+  doubles up to 8 dp when it finds none.  Noisy at low resolution, as the thesis
+  notes: the answer moves in steps of the particles' positions.
 - pressure: the Shepard-normalised interpolation sum_b P_b W V_b / sum_b W V_b
   over fluid neighbours of a tank-frame point, in Pa; 0 where no fluid is near
   (sum W V < 0.1), i.e. the gauge pressure of air.
@@ -44,6 +50,8 @@ class ProbeSet:
         self.points = ti.Vector.field(2, real, self.n_points)
         self.vol = ti.field(real, self.n_points)
         self.pvol = ti.field(real, self.n_points)
+        self.dp = dp
+        self.z_top = ti.field(real, ())
         if points:
             self.points.from_numpy(np.array(points, dtype=float))
 
@@ -72,6 +80,29 @@ class ProbeSet:
             self.vol[k] = vol
             self.pvol[k] = pvol
 
+    @ti.kernel
+    def _highest(self, x_probe: float, window: float, rho_top: float) -> int:
+        """Highest near-surface fluid particle within `window` of x_probe (world frame) into z_top."""
+        self.z_top[None] = -1e30
+        found = 0
+        for i in range(self.ps.n):
+            x = self.ps.state.x[i]
+            if (self.ps.state.kind[i] == FLUID and ti.abs(x[0] - x_probe) < window
+                    and self.ps.state.rho[i] < rho_top):
+                ti.atomic_max(self.z_top[None], x[1])
+                found += 1
+        return found
+
+    def highest_particle(self, x_probe_world: float) -> float:
+        rho0, g, c0 = self.prm.get("rho0"), self.prm.get("g"), self.prm.get("c0")
+        rho_top = rho0 * (1.0 + g * 2.0 * self.dp / (c0 * c0))
+        window = self.dp
+        while window <= 8.0 * self.dp:
+            if self._highest(x_probe_world, window, rho_top) > 0:
+                return float(self.z_top[None]) + 0.5 * self.dp
+            window *= 2.0
+        return float("nan")
+
     def measure(self, models, shift: float) -> list[float]:
         """Probe values, in declaration order; the grid must be freshly sorted."""
         if not self.probes:
@@ -80,7 +111,9 @@ class ProbeSet:
         vol, pvol = self.vol.to_numpy(), self.pvol.to_numpy()
         values = []
         for p, sl in zip(self.probes, self.slices):
-            if p.type == "elevation":
+            if p.type == "elevation" and p.method == "max_particle":
+                values.append(self.highest_particle(p.x + shift) - self.still_level)
+            elif p.type == "elevation":
                 values.append(surface_height(vol[sl], self.dz) - self.still_level)
             else:
                 values.append(float(pvol[sl][0] / vol[sl][0]) if vol[sl][0] >= DRY_FRACTION else 0.0)
