@@ -33,14 +33,25 @@ def test_walls_surround_the_fluid_at_half_dp_and_nothing_overlaps():
     assert min_distance(walls, walls[::-1][:1]) == 0.0  # sanity of the helper
     # three layers below the bottom and beside each wall
     assert np.sum(np.isclose(walls[:, 1], -0.01)) > 0 and walls[:, 1].min() == pytest.approx(-0.05)
-    assert walls[:, 0].min() == pytest.approx(-0.05) and walls[:, 0].max() == pytest.approx(1.73 + 0.05)
+    assert walls[:, 0].min() == pytest.approx(-0.05) and walls[:, 0].max() == pytest.approx(p.length + 0.05)
+    assert p.length == pytest.approx(1.74)  # whole cells of dp = 0.02: 1.73 rounds to 87 cells
+
+
+def test_walls_and_fluid_share_one_lattice():
+    s = load_settings(SCENES / "sloshing_v1.toml", {"resolution.dp": 0.0125})
+    p = build_particles(s)
+    cell = (p.x / 0.0125) - 0.5
+    np.testing.assert_allclose(cell[p.kind != BAFFLE], np.round(cell[p.kind != BAFFLE]), atol=1e-9)
+    fluid = p.x[p.kind == FLUID]
+    # the fluid fills the tank as built, wall to wall, one dp from the wall particles' centres
+    assert fluid[:, 0].min() == pytest.approx(0.5 * 0.0125) and fluid[:, 0].max() == pytest.approx(p.length - 0.00625)
 
 
 @pytest.mark.parametrize("scene", ["sloshing_v1.toml", "sloshing_v2_baffle.toml"])
 def test_tank_scenes_are_mirror_symmetric(scene):
     s = load_settings(SCENES / scene, {"resolution.dp": 0.02})
     p = build_particles(s)
-    L = s["tank.length"]
+    L = p.length
     for kind in (FLUID, WALL, BAFFLE):
         pts = p.x[p.kind == kind]
         mirrored = np.column_stack([L - pts[:, 0], pts[:, 1]])

@@ -48,7 +48,7 @@ def v1_run():
 
 def test_wave_probe_follows_linear_theory(v1_run):
     solver, ts, eta = v1_run
-    linear = LinearSloshing(1.73, solver.initial.still_level, 0.025, 1.3)
+    linear = LinearSloshing(solver.initial.length, solver.initial.still_level, 0.025, 1.3)
     ref = linear.elevation(0.05, ts)
     assert np.abs(ref).max() > 0.05  # a real wave to compare against
     rms, corr = score(eta, ref)
