@@ -26,3 +26,17 @@ def test_boundary_follows_the_motion_and_mass_is_conserved(small_settings):
     volume = np.sum(1000.0 * 0.01 ** 2 / f["rho"])
     assert volume == pytest.approx(volume0, rel=0.01)  # mass fixed, density consistent
     assert np.abs(f["v"][:, 0]).max() > 1e-3  # the fluid feels the walls
+
+
+def test_the_fluid_starts_inside_the_displaced_tank(small_settings):
+    """S(0) = A: the tank starts displaced, and the water must start inside it, at rest."""
+    s = small_settings(motion={"type": "sinusoid", "amplitude": 0.05, "period": 0.5})
+    solver = Solver(s)
+    f = solver.fluid_state()
+    walls = solver.particles.by_id()["x"][: solver.particles.n_boundary]
+    assert solver.tank_x() == pytest.approx(0.05)
+    tank_frame = f["x"][:, 0] - solver.tank_x()
+    assert tank_frame.min() == pytest.approx(0.005) and tank_frame.max() == pytest.approx(0.295)
+    np.testing.assert_allclose(walls - solver.initial.x[: solver.particles.n_boundary], [[0.05, 0.0]] * len(walls))
+    solver.step()
+    assert np.abs(solver.fluid_state()["v"]).max() < 0.01  # no particle was pushed out of a wall

@@ -23,7 +23,8 @@ def state_type(real):
 
 @ti.data_oriented
 class Particles:
-    def __init__(self, initial: InitialParticles, real):
+    def __init__(self, initial: InitialParticles, real, shift: float = 0.0):
+        """`initial` is in the tank frame; the tank starts at world x = tank x + `shift` (S(0))."""
         self.n = len(initial.x)
         self.n_boundary = initial.n_boundary
         self.n_fluid = initial.n_fluid
@@ -39,15 +40,16 @@ class Particles:
         self.dest = ti.field(ti.i32, self.n)
         # Boundary particles keep their tank-frame position by id: x = ref + S(t).
         self.bound_ref = ti.Vector.field(2, real, max(self.n_boundary, 1))
-        self._load(initial)
+        self._load(initial, shift)
 
-    def _load(self, initial: InitialParticles):
+    def _load(self, initial: InitialParticles, shift: float):
         order = np.argsort(initial.kind == FLUID, kind="stable")  # boundary first
         assert np.all(order == np.arange(self.n)), "scene must list boundary particles first"
         zeros2 = np.zeros((self.n, 2))
+        x = initial.x + np.array([shift, 0.0])
         self.state.from_numpy({
-            "x": initial.x, "v": zeros2, "rho": initial.rho,
-            "x_n": initial.x, "v_n": zeros2, "rho_n": initial.rho,
+            "x": x, "v": zeros2, "rho": initial.rho,
+            "x_n": x, "v_n": zeros2, "rho_n": initial.rho,
             "kind": initial.kind.astype(np.int32), "pid": np.arange(self.n, dtype=np.int32)})
         if self.n_boundary:
             self.bound_ref.from_numpy(initial.x[: self.n_boundary])

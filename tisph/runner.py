@@ -233,6 +233,7 @@ class Run:
             "particle_steps_per_s": solver.n_particles * solver.steps / wall_s if wall_s > 0 else 0.0,
             "bytes_per_particle": solver.bytes_per_particle(),
             "still_level": solver.initial.still_level,
+            "tank_length": solver.initial.length, "tank_height": solver.initial.height,
             "resumed": self.resume_state is not None,
             "models": {k.split(".", 1)[1]: s[k] for k in
                        ("physics.kernel", "physics.eos", "physics.viscosity", "physics.density_diffusion",

@@ -38,7 +38,7 @@ class Solver:
         self.arch, self.precision = arch, precision
         self.motion = motion_from_settings(settings)
         self.initial = build_particles(settings)
-        self.particles = Particles(self.initial, real)
+        self.particles = Particles(self.initial, real, shift=self.motion.position(0.0))
         cpu, n = arch == "cpu", self.particles.n
         serial = cpu and n < SERIAL_BELOW
         self.grid = Grid(self.particles, *self._domain_box(), cell_size=2.0 * settings.h,
