@@ -26,7 +26,7 @@ def test_grid_equals_brute_force_including_edges(serial):
     x[200:400, 0] = hi[0] - rng.uniform(1e-9, 1e-3, 200)
     x[400:600, 1] = lo[1] + rng.uniform(0, 1e-3, 200)
     x[600:800, 1] = hi[1] - rng.uniform(1e-9, 1e-3, 200)
-    initial = InitialParticles(x, np.full(n, FLUID, np.int32), np.full(n, 1000.0), 0.0, 1.0, 1.0)
+    initial = InitialParticles(x, np.full(n, FLUID, np.int32), np.full(n, 1000.0), 0.0, 1.0, 1.0, 0.01, 0.01)
     ps = Particles(initial, backend.real())
     grid = Grid(ps, lo, hi, cell, stable=True, serial=serial)
     grid.sort()
@@ -42,7 +42,7 @@ def test_sort_orders_by_cell_and_keeps_every_particle():
     rng = np.random.default_rng(3)
     n = 800
     x = rng.uniform((0, 0), (0.4, 0.4), size=(n, 2))
-    initial = InitialParticles(x, np.full(n, FLUID, np.int32), np.linspace(1000, 1010, n), 0.0, 1.0, 1.0)
+    initial = InitialParticles(x, np.full(n, FLUID, np.int32), np.linspace(1000, 1010, n), 0.0, 1.0, 1.0, 0.01, 0.01)
     ps = Particles(initial, backend.real())
     grid = Grid(ps, (0.0, 0.0), (0.4, 0.4), 0.03)
     grid.sort()

@@ -12,7 +12,8 @@ def test_boundary_follows_the_motion_and_mass_is_conserved(small_settings):
     nb = solver.particles.n_boundary
     ref = solver.initial.x[:nb]
     motion = Sinusoid(0.01, 0.5)
-    volume0 = np.sum(solver.particles.n_fluid * 0 + 1000.0 * 0.01 ** 2 / solver.fluid_state()["rho"])
+    mass = solver.initial.mass(1000.0)
+    volume0 = np.sum(mass / solver.fluid_state()["rho"])
     while solver.t < 0.15 and solver.step():
         pass
     d = solver.particles.by_id()
@@ -23,7 +24,7 @@ def test_boundary_follows_the_motion_and_mass_is_conserved(small_settings):
     np.testing.assert_allclose(d["v"][:nb, 0], motion.velocity(solver.t), rtol=1e-12)
     f = solver.fluid_state()
     assert solver.status == "ok" and solver.active_fluid() == solver.particles.n_fluid
-    volume = np.sum(1000.0 * 0.01 ** 2 / f["rho"])
+    volume = np.sum(mass / f["rho"])
     assert volume == pytest.approx(volume0, rel=0.01)  # mass fixed, density consistent
     assert np.abs(f["v"][:, 0]).max() > 1e-3  # the fluid feels the walls
 

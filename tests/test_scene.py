@@ -19,7 +19,7 @@ def test_fluid_block_holds_its_volume_and_the_still_level():
     p = build_particles(s)
     fluid = p.x[p.kind == FLUID]
     assert p.still_level == pytest.approx(0.2)
-    assert len(fluid) * 0.01 ** 2 == pytest.approx(0.5 * 0.2)
+    assert len(fluid) * p.mass(1.0) == pytest.approx(0.5 * 0.2)
     assert fluid[:, 1].max() == pytest.approx(0.2 - 0.005) and fluid[:, 1].min() == pytest.approx(0.005)
 
 
@@ -28,23 +28,27 @@ def test_walls_surround_the_fluid_at_half_dp_and_nothing_overlaps():
     p = build_particles(s)
     fluid, walls, baffle = (p.x[p.kind == k] for k in (FLUID, WALL, BAFFLE))
     assert len(baffle) > 0
-    assert min_distance(fluid, walls) >= 0.02 * (1 - 1e-9)
-    assert min_distance(fluid, baffle) >= 0.02 * (1 - 1e-9)
+    assert min_distance(fluid, walls) >= min(p.dx, p.dz) * (1 - 1e-9)
+    assert min_distance(fluid, baffle) >= min(p.dx, p.dz) * (1 - 1e-9)
     assert min_distance(walls, walls[::-1][:1]) == 0.0  # sanity of the helper
     # three layers below the bottom and beside each wall
-    assert np.sum(np.isclose(walls[:, 1], -0.01)) > 0 and walls[:, 1].min() == pytest.approx(-0.05)
-    assert walls[:, 0].min() == pytest.approx(-0.05) and walls[:, 0].max() == pytest.approx(p.length + 0.05)
-    assert p.length == pytest.approx(1.74)  # whole cells of dp = 0.02: 1.73 rounds to 87 cells
+    assert np.sum(np.isclose(walls[:, 1], -0.5 * p.dz)) > 0 and walls[:, 1].min() == pytest.approx(-2.5 * p.dz)
+    assert walls[:, 0].min() == pytest.approx(-2.5 * p.dx) and walls[:, 0].max() == pytest.approx(1.73 + 2.5 * p.dx)
+    assert p.length == 1.73 and p.dx == pytest.approx(1.73 / 87)  # exact length, dx within 1% of dp
 
 
-def test_walls_and_fluid_share_one_lattice():
-    s = load_settings(SCENES / "sloshing_v1.toml", {"resolution.dp": 0.0125})
+@pytest.mark.parametrize("dp", [0.0125, 0.008])
+def test_walls_and_fluid_share_one_lattice_and_the_exact_tank(dp):
+    s = load_settings(SCENES / "sloshing_v2.toml", {"resolution.dp": dp})
     p = build_particles(s)
-    cell = (p.x / 0.0125) - 0.5
+    cell = p.x / np.array([p.dx, p.dz]) - 0.5
     np.testing.assert_allclose(cell[p.kind != BAFFLE], np.round(cell[p.kind != BAFFLE]), atol=1e-9)
     fluid = p.x[p.kind == FLUID]
-    # the fluid fills the tank as built, wall to wall, one dp from the wall particles' centres
-    assert fluid[:, 0].min() == pytest.approx(0.5 * 0.0125) and fluid[:, 0].max() == pytest.approx(p.length - 0.00625)
+    # the fluid fills the tank wall to wall and up to the exact depth, half a cell from each face
+    assert fluid[:, 0].min() == pytest.approx(0.5 * p.dx) and fluid[:, 0].max() == pytest.approx(1.73 - 0.5 * p.dx)
+    assert p.still_level == pytest.approx(0.5) and fluid[:, 1].max() == pytest.approx(0.5 - 0.5 * p.dz)
+    assert abs(p.dx / dp - 1) < 0.01 and abs(p.dz / dp - 1) < 0.01
+    assert p.n_fluid * p.mass(1000.0) == pytest.approx(1000.0 * 1.73 * 0.5)
 
 
 @pytest.mark.parametrize("scene", ["sloshing_v1.toml", "sloshing_v2_baffle.toml"])

@@ -14,12 +14,12 @@ def mirror_partner(x):
 def mirror_error(small_settings, **extra):
     s = small_settings(fluid={"depth": 0.15, "x_min": 0.1, "x_max": 0.2}, **extra)
     solver = Solver(s)
-    partner = mirror_partner(solver.fluid_state()["x"])
+    partner = mirror_partner(solver.fluid_state()["x"] - [solver.tank_x(), 0.0])
     while solver.t < 0.1 and solver.step():
         pass
     assert solver.status == "ok"
     f = solver.fluid_state()
-    x, v = f["x"], f["v"]
+    x, v = f["x"] - [solver.tank_x(), 0.0], f["v"]  # tank frame
     err_x = np.abs(x[:, 0] - (L - x[partner, 0])).max() + np.abs(x[:, 1] - x[partner, 1]).max()
     err_v = np.abs(v[:, 0] + v[partner, 0]).max() + np.abs(v[:, 1] - v[partner, 1]).max()
     return err_x, err_v, np.abs(v).max()

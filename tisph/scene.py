@@ -1,21 +1,22 @@
 """Initial particles for a scene: fluid block, tank walls and baffle (tank frame).
 
 Lattice conventions (dynamic boundary particles, Crespo et al. 2007):
-- one lattice of dp x dp cells, with the origin at the tank's inner bottom-left
+- one lattice of dx x dz cells, with the origin at the tank's inner bottom-left
   corner, holds every particle at a cell centre, walls included, so a fluid
   particle next to a wall sees the wall exactly where it would see more fluid
   (a wall offset from the fluid lattice by a fraction of dp pulls the fluid
   towards it and drives a spurious sloshing mode);
-- the tank is therefore a whole number of cells long and high: L is rounded to
-  the nearest multiple of dp (as DualSPHysics' GenCase does when it fills a box
-  on its dp lattice); `InitialParticles.length` is the length used;
-- each wall has `boundary.layers` rows of particles at (k + 1/2) dp outside the
-  inner face (bottom at z = 0, sides at x = 0 and x = L, lid at z = H);
+- dx = L / round(L / dp) and dz = depth / round(depth / dp): the tank length and
+  the water depth are exact at every resolution (the cells differ from dp by
+  under half a cell over the length, e.g. dx = 1.0012 dp for the thesis tank at
+  dp = 0.008), and the particle mass is rho0 dx dz;
+- each wall has `boundary.layers` rows of particles at (k + 1/2) dx or dz outside
+  the inner face (bottom at z = 0, sides at x = 0 and x = L, lid at the tank
+  height rounded to whole dz);
 - the fluid block fills whole cells between x_min and x_max (rounded to the
-  lattice), up to the depth rounded to whole cells: the still level;
+  lattice) up to the depth: the still level;
 - the baffle is a block of boundary particles centred on its x (by default the
-  centre of the tank as built), and fluid particles closer than dp to it are
-  removed.
+  tank centre), and fluid particles closer than a cell to it are removed.
 """
 from __future__ import annotations
 
@@ -35,9 +36,15 @@ class InitialParticles:
     x: np.ndarray  # (N, 2) tank-frame positions, boundary particles first
     kind: np.ndarray  # (N,) FLUID, WALL or BAFFLE
     rho: np.ndarray  # (N,) hydrostatic initial density
-    still_level: float  # z of the still free surface (a whole number of dp)
-    length: float  # inner tank length as built (a whole number of dp)
-    height: float  # inner tank height as built
+    still_level: float  # z of the still free surface
+    length: float  # inner tank length
+    height: float  # inner tank height as built (whole cells of dz)
+    dx: float  # lattice spacing along x
+    dz: float  # lattice spacing along z
+
+    def mass(self, rho0: float) -> float:
+        """Fluid particle mass rho0 dx dz (per unit depth, 2-D)."""
+        return rho0 * self.dx * self.dz
 
     @property
     def n_boundary(self) -> int:
@@ -49,7 +56,7 @@ class InitialParticles:
 
 
 def cells(length: float, dp: float) -> int:
-    """Whole dp cells nearest to a length (at least one)."""
+    """Whole cells of size dp nearest to a length (at least one)."""
     return max(1, int(math.floor(length / dp + 0.5)))
 
 
@@ -58,47 +65,48 @@ def _grid(xs: np.ndarray, zs: np.ndarray) -> np.ndarray:
     return np.column_stack([gx.ravel(), gz.ravel()])
 
 
-def tank_walls(n_x: int, n_z: int, dp: float, layers: int, lid: bool) -> np.ndarray:
-    """Boundary particles of a tank n_x cells long and n_z high; bottom (and lid) rows span the corners."""
-    row_x = (np.arange(-layers, n_x + layers) + 0.5) * dp
-    outside = (np.arange(layers) + 0.5) * dp
-    side_z = (np.arange(n_z) + 0.5) * dp
-    parts = [_grid(row_x, -outside), _grid(-outside, side_z), _grid(n_x * dp + outside, side_z)]
+def tank_walls(n_x: int, n_z: int, dx: float, dz: float, layers: int, lid: bool) -> np.ndarray:
+    """Boundary particles of a tank n_x by n_z cells; bottom (and lid) rows span the corners."""
+    row_x = (np.arange(-layers, n_x + layers) + 0.5) * dx
+    side_z = (np.arange(n_z) + 0.5) * dz
+    out_x, out_z = (np.arange(layers) + 0.5) * dx, (np.arange(layers) + 0.5) * dz
+    parts = [_grid(row_x, -out_z), _grid(-out_x, side_z), _grid(n_x * dx + out_x, side_z)]
     if lid:
-        parts.append(_grid(row_x, n_z * dp + outside))
+        parts.append(_grid(row_x, n_z * dz + out_z))
     return np.concatenate(parts)
 
 
-def baffle_block(x_centre: float, height: float, thickness: float, dp: float) -> tuple[np.ndarray, float, float]:
+def baffle_block(x_centre: float, height: float, thickness: float, dx: float, dz: float):
     """Baffle particles, and the half-width and height of the region fluid must avoid."""
-    nx = max(1, int(round(thickness / dp)))
-    nz = max(1, int(round(height / dp)))
-    xs = x_centre + (np.arange(nx) - 0.5 * (nx - 1)) * dp
-    zs = (np.arange(nz) + 0.5) * dp
-    return _grid(xs, zs), 0.5 * nx * dp + 0.5 * dp, nz * dp + 0.5 * dp
+    nx, nz = cells(thickness, dx), cells(height, dz)
+    xs = x_centre + (np.arange(nx) - 0.5 * (nx - 1)) * dx
+    zs = (np.arange(nz) + 0.5) * dz
+    return _grid(xs, zs), 0.5 * (nx + 1) * dx, (nz + 0.5) * dz
 
 
 def build_particles(s: Settings) -> InitialParticles:
-    dp = s.dp
     v = s.values
-    n_x, n_z = cells(v["tank.length"], dp), cells(v["tank.height"], dp)
-    walls = tank_walls(n_x, n_z, dp, v["boundary.layers"], v["tank.lid"])
-    n_rows = cells(v["fluid.depth"], dp)
-    still_level = n_rows * dp
-    i0 = int(math.floor(v["fluid.x_min"] / dp + 0.5))
-    i1 = min(n_x, int(math.floor(s.fluid_x_max / dp + 0.5)))
-    fluid = _grid((np.arange(i0, i1) + 0.5) * dp, (np.arange(n_rows) + 0.5) * dp)
+    length = v["tank.length"]
+    n_x = cells(length, s.dp)
+    n_rows = cells(v["fluid.depth"], s.dp)
+    dx, dz = length / n_x, v["fluid.depth"] / n_rows
+    n_z = cells(v["tank.height"], dz)
+    walls = tank_walls(n_x, n_z, dx, dz, v["boundary.layers"], v["tank.lid"])
+    i0 = int(math.floor(v["fluid.x_min"] / dx + 0.5))
+    i1 = min(n_x, int(math.floor(s.fluid_x_max / dx + 0.5)))
+    fluid = _grid((np.arange(i0, i1) + 0.5) * dx, (np.arange(n_rows) + 0.5) * dz)
     baffle = np.zeros((0, 2))
     if v["baffle.enabled"]:
-        bx = 0.5 * n_x * dp if v["baffle.x"] < 0 else v["baffle.x"]
-        baffle, half, top = baffle_block(bx, v["baffle.height"], v["baffle.thickness"], dp)
-        clear = (np.abs(fluid[:, 0] - bx) >= half - 1e-9 * dp) | (fluid[:, 1] >= top - 1e-9 * dp)
+        bx = s.baffle_x
+        baffle, half, top = baffle_block(bx, v["baffle.height"], v["baffle.thickness"], dx, dz)
+        clear = (np.abs(fluid[:, 0] - bx) >= half - 1e-9 * dx) | (fluid[:, 1] >= top - 1e-9 * dz)
         fluid = fluid[clear]
     x = np.concatenate([walls, baffle, fluid])
     kind = np.concatenate([np.full(len(walls), WALL), np.full(len(baffle), BAFFLE),
                            np.full(len(fluid), FLUID)]).astype(np.int32)
+    still_level = n_rows * dz
     rho = hydrostatic_density(s, x, kind, still_level)
-    return InitialParticles(x, kind, rho, still_level, n_x * dp, n_z * dp)
+    return InitialParticles(x, kind, rho, still_level, length, n_z * dz, dx, dz)
 
 
 def hydrostatic_density(s: Settings, x: np.ndarray, kind: np.ndarray, still_level: float) -> np.ndarray:

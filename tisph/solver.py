@@ -76,7 +76,7 @@ class Solver:
         """Copy the numeric settings into the kernels' 0-D fields (no recompile)."""
         s = self.settings
         h = s.h
-        self.prm.set(h=h, m=s["physics.rho0"] * s.dp ** 2, rho0=s["physics.rho0"], c0=s.c0,
+        self.prm.set(h=h, m=self.initial.mass(s["physics.rho0"]), rho0=s["physics.rho0"], c0=s.c0,
                      gamma=s["physics.gamma"], g=s["physics.gravity"], alpha=s["physics.alpha"],
                      alpha_bound=s["physics.visco_bound_factor"], delta=s["physics.delta"],
                      eta2=0.01 * h * h, rho_min=s["domain.rho_min"], rho_max=s["domain.rho_max"])
