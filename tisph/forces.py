@@ -72,58 +72,92 @@ class Interaction:
 
     @ti.kernel
     def evaluate(self, models: ti.template()):
-        h, m, rho0, c0, gamma = self.prm.h[None], self.prm.m[None], self.prm.rho0[None], self.prm.c0[None], self.prm.gamma[None]
+        rho0, c0, gamma = self.prm.rho0[None], self.prm.c0[None], self.prm.gamma[None]
         self.acc_max[None] = 0.0
         self.dt_cv_min[None] = 1e30
         ti.loop_config(serialize=self.serial)
-        for i in range(self.ps.n):  # pressure and sound speed once per particle
-            self.ps.p[i], self.ps.c[i] = eos.pressure_and_sound(models.eos, models.gamma_is_7, self.ps.state.rho[i],
-                                                      rho0, c0, gamma)
+        for i in range(self.ps.n):  # once per particle: P, c and 1/rho
+            rho = self.ps.state.rho[i]
+            self.ps.p[i], self.ps.c[i] = eos.pressure_and_sound(models.eos, models.gamma_is_7, rho, rho0, c0, gamma)
+            self.ps.inv_rho[i] = 1.0 / rho
         ti.loop_config(serialize=self.serial)
         for a in range(self.ps.n):
             ca = self.ps.cell[a]
             kind_a = self.ps.state.kind[a]
             acc = ti.Vector([0.0, 0.0])
             drho = 0.0
-            if ca != self.grid.out and kind_a != EXCLUDED:
-                fluid_a = kind_a == FLUID
-                xa, va, rho_a, p_a, c_a = self.ps.state.x[a], self.ps.state.v[a], self.ps.state.rho[a], self.ps.p[a], self.ps.c[a]
-                alpha, alpha_bound, delta, eta2 = self.prm.alpha[None], self.prm.alpha_bound[None], self.prm.delta[None], self.prm.eta2[None]
-                support2 = 4.0 * h * h
-                visc_dt = 0.0
-                ix, iz = ca % self.grid.ncx, ca // self.grid.ncx
-                for dz in ti.static(range(-1, 2)):
-                    b0, b1 = self.grid.row_range(ix, iz + dz)
-                    for b in range(b0, b1):
-                        r = xa - self.ps.state.x[b]
-                        r2 = r.dot(r)
-                        kind_b = self.ps.state.kind[b]
-                        fluid_b = kind_b == FLUID
-                        if r2 < support2 and r2 > 1e-18 * support2 and (fluid_a or fluid_b):
-                            f = kernels.grad_factor(models.kernel, ti.sqrt(r2), h)
-                            vab = va - self.ps.state.v[b]
-                            dvr = vab.dot(r)
-                            drho += m * dvr * f
-                            if fluid_a:
-                                rho_b = self.ps.state.rho[b]
-                                cbar = 0.5 * (c_a + self.ps.c[b])
-                                mu = h * dvr / (r2 + eta2)
-                                visc_dt = ti.max(visc_dt, ti.abs(mu))
-                                pi_ab = 0.0
-                                if dvr < 0.0:
-                                    a_ab = alpha if fluid_b else alpha * alpha_bound
-                                    pi_ab = -a_ab * cbar * mu / (0.5 * (rho_a + rho_b))
-                                acc -= m * ((p_a + self.ps.p[b]) / (rho_a * rho_b) + pi_ab) * f * r
-                                if ti.static(models.density_diffusion):
-                                    if fluid_b:
-                                        psi_dot_gradw = -2.0 * (rho_b - rho_a) * r2 * f / (r2 + eta2)
-                                        drho += delta * h * cbar * (m / rho_b) * psi_dot_gradw
-                if fluid_a:
-                    acc[1] -= self.prm.g[None]
-                    ti.atomic_max(self.acc_max[None], acc.norm())
-                    ti.atomic_min(self.dt_cv_min[None], h / (c_a + visc_dt))
+            if ca != self.grid.out and kind_a == FLUID:
+                acc, drho = self._fluid_sums(models, a, ca)
+            elif ca != self.grid.out and kind_a != EXCLUDED:
+                drho = self._boundary_sum(models, a, ca)
             self.ps.acc[a] = acc
             self.ps.drho[a] = drho
+
+    @ti.func
+    def _boundary_sum(self, models: ti.template(), a, ca):
+        """DBC: a boundary particle's density rate, from its fluid neighbours only."""
+        h, m = self.prm.h[None], self.prm.m[None]
+        inv_h = 1.0 / h
+        a_h2 = kernels.normalisation(models.kernel, h) * inv_h * inv_h
+        xa, va = self.ps.state.x[a], self.ps.state.v[a]
+        support2 = 4.0 * h * h
+        drho = 0.0
+        ix, iz = ca % self.grid.ncx, ca // self.grid.ncx
+        for dz in ti.static(range(-1, 2)):
+            b0, b1 = self.grid.row_range(ix, iz + dz)
+            for b in range(b0, b1):
+                r = xa - self.ps.state.x[b]
+                r2 = r.dot(r)
+                if r2 < support2 and self.ps.state.kind[b] == FLUID:
+                    f = kernels.grad_factor_q(models.kernel, ti.sqrt(r2) * inv_h, a_h2)
+                    drho += m * (va - self.ps.state.v[b]).dot(r) * f
+        return drho
+
+    @ti.func
+    def _fluid_sums(self, models: ti.template(), a, ca):
+        """A fluid particle's acceleration and density rate: every term of the module docstring.
+
+        The self-pair (r = 0) adds exactly zero to every sum, so it needs no test.
+        """
+        h, m = self.prm.h[None], self.prm.m[None]
+        alpha, alpha_bound, delta, eta2 = self.prm.alpha[None], self.prm.alpha_bound[None], self.prm.delta[None], self.prm.eta2[None]
+        inv_h = 1.0 / h
+        a_h2 = kernels.normalisation(models.kernel, h) * inv_h * inv_h
+        xa, va, rho_a, p_a, c_a = self.ps.state.x[a], self.ps.state.v[a], self.ps.state.rho[a], self.ps.p[a], self.ps.c[a]
+        m_inv_rho_a = m * self.ps.inv_rho[a]
+        delta_h = delta * h
+        support2 = 4.0 * h * h
+        acc = ti.Vector([0.0, 0.0])
+        drho, visc_dt = 0.0, 0.0
+        ix, iz = ca % self.grid.ncx, ca // self.grid.ncx
+        for dz in ti.static(range(-1, 2)):
+            b0, b1 = self.grid.row_range(ix, iz + dz)
+            for b in range(b0, b1):
+                r = xa - self.ps.state.x[b]
+                r2 = r.dot(r)
+                if r2 < support2:
+                    f = kernels.grad_factor_q(models.kernel, ti.sqrt(r2) * inv_h, a_h2)
+                    dvr = (va - self.ps.state.v[b]).dot(r)
+                    inv_r2 = 1.0 / (r2 + eta2)
+                    mu = h * dvr * inv_r2
+                    visc_dt = ti.max(visc_dt, ti.abs(mu))
+                    drho += m * dvr * f
+                    inv_rho_b = self.ps.inv_rho[b]
+                    cbar = 0.5 * (c_a + self.ps.c[b])
+                    fluid_b = self.ps.state.kind[b] == FLUID
+                    pi_ab = 0.0
+                    if dvr < 0.0:
+                        a_ab = alpha if fluid_b else alpha * alpha_bound
+                        pi_ab = -2.0 * a_ab * cbar * mu / (rho_a + self.ps.state.rho[b])
+                    acc -= (m_inv_rho_a * (p_a + self.ps.p[b]) * inv_rho_b + m * pi_ab) * f * r
+                    if ti.static(models.density_diffusion):
+                        if fluid_b:
+                            # psi_ab . grad W_ab = -2 (rho_b - rho_a) r^2 F / (r^2 + eta^2)
+                            drho -= delta_h * cbar * m * inv_rho_b * 2.0 * (self.ps.state.rho[b] - rho_a) * r2 * f * inv_r2
+        acc[1] -= self.prm.g[None]
+        ti.atomic_max(self.acc_max[None], acc.norm())
+        ti.atomic_min(self.dt_cv_min[None], h / (c_a + visc_dt))
+        return acc, drho
 
     def time_step(self, cfl: float) -> float:
         """dt = CFL min(sqrt(h / max|F|), min h / (c + visc)) (Monaghan & Kos 1999)."""

@@ -18,16 +18,42 @@ BY_NAME = {"wendland": WENDLAND, "cubic": CUBIC}
 
 
 @ti.func
+def normalisation(kernel: ti.template(), h):
+    """alpha_D of the kernel in 2-D."""
+    a = 0.0
+    if ti.static(kernel == WENDLAND):
+        a = 7.0 / (4.0 * math.pi * h * h)
+    else:
+        a = 10.0 / (7.0 * math.pi * h * h)
+    return a
+
+
+@ti.func
+def grad_factor_q(kernel: ti.template(), q, a_over_h2):
+    """F as a function of q = r/h, given alpha_D / h^2 (hoisted out of the pair loop)."""
+    result = 0.0
+    if ti.static(kernel == WENDLAND):
+        e = 1.0 - 0.5 * q
+        result = -5.0 * a_over_h2 * e * e * e
+    else:
+        if q < 1.0:
+            result = a_over_h2 * (-3.0 + 2.25 * q)
+        else:
+            e = 2.0 - q
+            result = -0.75 * a_over_h2 * e * e / q
+    return result
+
+
+@ti.func
 def w(kernel: ti.template(), r, h):
     """Kernel value W(r) for a distance r <= 2h."""
     q = r / h
     result = 0.0
+    a = normalisation(kernel, h)
     if ti.static(kernel == WENDLAND):
-        a = 7.0 / (4.0 * math.pi * h * h)
         e = 1.0 - 0.5 * q
         result = a * e * e * e * e * (2.0 * q + 1.0)
     else:
-        a = 10.0 / (7.0 * math.pi * h * h)
         if q < 1.0:
             result = a * (1.0 - 1.5 * q * q + 0.75 * q * q * q)
         else:
@@ -39,20 +65,7 @@ def w(kernel: ti.template(), r, h):
 @ti.func
 def grad_factor(kernel: ti.template(), r, h):
     """F(r) = (dW/dr) / r, so that grad_a W_ab = F r_ab; F <= 0."""
-    q = r / h
-    result = 0.0
-    if ti.static(kernel == WENDLAND):
-        a = 7.0 / (4.0 * math.pi * h * h)
-        e = 1.0 - 0.5 * q
-        result = -5.0 * a / (h * h) * e * e * e
-    else:
-        a = 10.0 / (7.0 * math.pi * h * h)
-        if q < 1.0:
-            result = a * (-3.0 + 2.25 * q) / (h * h)
-        else:
-            e = 2.0 - q
-            result = -0.75 * a * e * e / (q * h * h)
-    return result
+    return grad_factor_q(kernel, r / h, normalisation(kernel, h) / (h * h))
 
 
 @ti.kernel

@@ -35,6 +35,7 @@ class Particles:
         self.drho = ti.field(real, self.n)
         self.p = ti.field(real, self.n)
         self.c = ti.field(real, self.n)
+        self.inv_rho = ti.field(real, self.n)
         self.cell = ti.field(ti.i32, self.n)  # cell of the particle at sorted index k
         self.cell_unsorted = ti.field(ti.i32, self.n)
         self.dest = ti.field(ti.i32, self.n)
@@ -56,7 +57,7 @@ class Particles:
 
     def bytes_per_particle(self) -> float:
         """Field memory divided by the particle count (what `summary.json` reports)."""
-        fields = [self.state, self.scratch, self.acc, self.drho, self.p, self.c,
+        fields = [self.state, self.scratch, self.acc, self.drho, self.p, self.c, self.inv_rho,
                   self.cell, self.cell_unsorted, self.dest, self.bound_ref]
         return sum(field_bytes(f) for f in fields) / self.n
 
