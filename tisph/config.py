@@ -60,7 +60,7 @@ class Param:
             if not isinstance(value, str):
                 raise ConfigError(bad)
             if self.choices and value not in self.choices:
-                raise ConfigError(bad + _did_you_mean(value, self.choices))
+                raise _not_one_of(f"{where}{self.key}", value, self.choices)
             return value
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ConfigError(bad)
@@ -82,6 +82,11 @@ class Param:
 def _did_you_mean(word: str, options) -> str:
     close = difflib.get_close_matches(word, list(options), n=1)
     return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def _not_one_of(what: str, value, options) -> ConfigError:
+    listed = ", ".join(map(repr, options))
+    return ConfigError(f"{what} = {value!r}: must be one of {listed}{_did_you_mean(str(value), options)}")
 
 
 P = Param
@@ -286,16 +291,14 @@ def _parse_probes(raw, where: str) -> list[Probe]:
             raise ConfigError(f"{tag}.name = {item['name']!r}: must be unique and not t or tank_x")
         names.add(item["name"])
         if item["type"] not in PROBE_TYPES:
-            raise ConfigError(f"{tag}.type = {item['type']!r}: must be one of "
-                              + ", ".join(map(repr, PROBE_TYPES)) + _did_you_mean(str(item["type"]), PROBE_TYPES))
+            raise _not_one_of(f"{tag}.type", item["type"], PROBE_TYPES)
         if item["type"] == "pressure" and "z" not in item:
             raise ConfigError(f"{tag}: a pressure probe needs z")
         method = item.get("method", "fraction")
         if item["type"] == "pressure" and "method" in item:
             raise ConfigError(f"{tag}.method: only elevation probes have a method")
         if method not in ELEVATION_METHODS:
-            raise ConfigError(f"{tag}.method = {method!r}: must be one of "
-                              + ", ".join(map(repr, ELEVATION_METHODS)) + _did_you_mean(str(method), ELEVATION_METHODS))
+            raise _not_one_of(f"{tag}.method", method, ELEVATION_METHODS)
         for k in ("x", "z"):
             if k in item and (isinstance(item[k], bool) or not isinstance(item[k], (int, float))):
                 raise ConfigError(f"{tag}.{k} = {item[k]!r}: must be a number (m)")

@@ -72,45 +72,46 @@ class Interaction:
 
     @ti.kernel
     def evaluate(self, models: ti.template()):
-        rho0, c0, gamma = self.prm.rho0[None], self.prm.c0[None], self.prm.gamma[None]
+        ps, prm = self.ps, self.prm
+        rho0, c0, gamma = prm.rho0[None], prm.c0[None], prm.gamma[None]
         self.acc_max[None] = 0.0
         self.dt_cv_min[None] = 1e30
         ti.loop_config(serialize=self.serial)
-        for i in range(self.ps.n):  # once per particle: P, c and 1/rho
-            rho = self.ps.state.rho[i]
-            self.ps.p[i], self.ps.c[i] = eos.pressure_and_sound(models.eos, models.gamma_is_7, rho, rho0, c0, gamma)
-            self.ps.inv_rho[i] = 1.0 / rho
+        for i in range(ps.n):  # once per particle: P, c and 1/rho
+            rho = ps.state.rho[i]
+            ps.p[i], ps.c[i] = eos.pressure_and_sound(models.eos, models.gamma_is_7, rho, rho0, c0, gamma)
+            ps.inv_rho[i] = 1.0 / rho
         ti.loop_config(serialize=self.serial)
-        for a in range(self.ps.n):
-            ca = self.ps.cell[a]
-            kind_a = self.ps.state.kind[a]
+        for a in range(ps.n):
+            ca, kind_a = ps.cell[a], ps.state.kind[a]
             acc = ti.Vector([0.0, 0.0])
             drho = 0.0
             if ca != self.grid.out and kind_a == FLUID:
                 acc, drho = self._fluid_sums(models, a, ca)
             elif ca != self.grid.out and kind_a != EXCLUDED:
                 drho = self._boundary_sum(models, a, ca)
-            self.ps.acc[a] = acc
-            self.ps.drho[a] = drho
+            ps.acc[a] = acc
+            ps.drho[a] = drho
 
     @ti.func
     def _boundary_sum(self, models: ti.template(), a, ca):
         """DBC: a boundary particle's density rate, from its fluid neighbours only."""
+        x, v, kind = ti.static(self.ps.state.x, self.ps.state.v, self.ps.state.kind)
         h, m = self.prm.h[None], self.prm.m[None]
         inv_h = 1.0 / h
         a_h2 = kernels.normalisation(models.kernel, h) * inv_h * inv_h
-        xa, va = self.ps.state.x[a], self.ps.state.v[a]
         support2 = 4.0 * h * h
+        xa, va = x[a], v[a]
         drho = 0.0
         ix, iz = ca % self.grid.ncx, ca // self.grid.ncx
         for dz in ti.static(range(-1, 2)):
             b0, b1 = self.grid.row_range(ix, iz + dz)
             for b in range(b0, b1):
-                r = xa - self.ps.state.x[b]
+                r = xa - x[b]
                 r2 = r.dot(r)
-                if r2 < support2 and self.ps.state.kind[b] == FLUID:
+                if r2 < support2 and kind[b] == FLUID:
                     f = kernels.grad_factor_q(models.kernel, ti.sqrt(r2) * inv_h, a_h2)
-                    drho += m * (va - self.ps.state.v[b]).dot(r) * f
+                    drho += m * (va - v[b]).dot(r) * f
         return drho
 
     @ti.func
@@ -119,42 +120,42 @@ class Interaction:
 
         The self-pair (r = 0) adds exactly zero to every sum, so it needs no test.
         """
-        h, m = self.prm.h[None], self.prm.m[None]
-        alpha, alpha_bound, delta, eta2 = self.prm.alpha[None], self.prm.alpha_bound[None], self.prm.delta[None], self.prm.eta2[None]
+        x, v, rho, kind = ti.static(self.ps.state.x, self.ps.state.v, self.ps.state.rho, self.ps.state.kind)
+        p, c, inv_rho = ti.static(self.ps.p, self.ps.c, self.ps.inv_rho)
+        prm = self.prm
+        h, m, eta2 = prm.h[None], prm.m[None], prm.eta2[None]
+        alpha, alpha_bound, delta_h = prm.alpha[None], prm.alpha_bound[None], prm.delta[None] * h
         inv_h = 1.0 / h
         a_h2 = kernels.normalisation(models.kernel, h) * inv_h * inv_h
-        xa, va, rho_a, p_a, c_a = self.ps.state.x[a], self.ps.state.v[a], self.ps.state.rho[a], self.ps.p[a], self.ps.c[a]
-        m_inv_rho_a = m * self.ps.inv_rho[a]
-        delta_h = delta * h
         support2 = 4.0 * h * h
+        xa, va, rho_a, p_a, c_a = x[a], v[a], rho[a], p[a], c[a]
+        m_inv_rho_a = m * inv_rho[a]
         acc = ti.Vector([0.0, 0.0])
         drho, visc_dt = 0.0, 0.0
         ix, iz = ca % self.grid.ncx, ca // self.grid.ncx
         for dz in ti.static(range(-1, 2)):
             b0, b1 = self.grid.row_range(ix, iz + dz)
             for b in range(b0, b1):
-                r = xa - self.ps.state.x[b]
+                r = xa - x[b]
                 r2 = r.dot(r)
                 if r2 < support2:
                     f = kernels.grad_factor_q(models.kernel, ti.sqrt(r2) * inv_h, a_h2)
-                    dvr = (va - self.ps.state.v[b]).dot(r)
+                    dvr = (va - v[b]).dot(r)
                     inv_r2 = 1.0 / (r2 + eta2)
                     mu = h * dvr * inv_r2
                     visc_dt = ti.max(visc_dt, ti.abs(mu))
                     drho += m * dvr * f
-                    inv_rho_b = self.ps.inv_rho[b]
-                    cbar = 0.5 * (c_a + self.ps.c[b])
-                    fluid_b = self.ps.state.kind[b] == FLUID
+                    cbar = 0.5 * (c_a + c[b])
+                    fluid_b = kind[b] == FLUID
                     pi_ab = 0.0
                     if dvr < 0.0:
                         a_ab = alpha if fluid_b else alpha * alpha_bound
-                        pi_ab = -2.0 * a_ab * cbar * mu / (rho_a + self.ps.state.rho[b])
-                    acc -= (m_inv_rho_a * (p_a + self.ps.p[b]) * inv_rho_b + m * pi_ab) * f * r
+                        pi_ab = -2.0 * a_ab * cbar * mu / (rho_a + rho[b])
+                    acc -= (m_inv_rho_a * (p_a + p[b]) * inv_rho[b] + m * pi_ab) * f * r
                     if ti.static(models.density_diffusion):
-                        if fluid_b:
-                            # psi_ab . grad W_ab = -2 (rho_b - rho_a) r^2 F / (r^2 + eta^2)
-                            drho -= delta_h * cbar * m * inv_rho_b * 2.0 * (self.ps.state.rho[b] - rho_a) * r2 * f * inv_r2
-        acc[1] -= self.prm.g[None]
+                        if fluid_b:  # psi_ab . grad W_ab = -2 (rho_b - rho_a) r^2 F / (r^2 + eta^2)
+                            drho -= delta_h * cbar * m * inv_rho[b] * 2.0 * (rho[b] - rho_a) * r2 * f * inv_r2
+        acc[1] -= prm.g[None]
         ti.atomic_max(self.acc_max[None], acc.norm())
         ti.atomic_min(self.dt_cv_min[None], h / (c_a + visc_dt))
         return acc, drho
