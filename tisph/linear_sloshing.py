@@ -170,23 +170,20 @@ class LinearSloshing:
         which is free of cancellation near resonance and reduces exactly to the
         resonant limit F_n t sin(omega t) / (2 omega) when omega == omega_n.
         """
-        t = np.asarray(t, dtype=float)
-        w = self.omega
-        wn = self.natural_frequencies.reshape((-1,) + (1,) * t.ndim)
-        f = self.forcing().reshape(wn.shape)
-        s = wn + w
-        d = wn - w
+        t, f, s, d = self._modal_terms(t)
         # sin(d t/2)/(d t/2) == np.sinc(d t / (2 pi))
         return f * t * np.sin(0.5 * s * t) / s * np.sinc(d * t / (2.0 * math.pi))
 
+    def _modal_terms(self, t):
+        """t as an array, and F_n, omega_n + omega, omega_n - omega shaped to broadcast against it."""
+        t = np.asarray(t, dtype=float)
+        wn = self.natural_frequencies.reshape((-1,) + (1,) * t.ndim)
+        return t, self.forcing().reshape(wn.shape), wn + self.omega, wn - self.omega
+
     def modal_velocities(self, t) -> np.ndarray:
         """beta_n'(t), shape (n_modes,) + shape(t) (time derivative of modal_amplitudes)."""
-        t = np.asarray(t, dtype=float)
-        w = self.omega
-        wn = self.natural_frequencies.reshape((-1,) + (1,) * t.ndim)
-        f = self.forcing().reshape(wn.shape)
-        s = wn + w
-        d = wn - w
+        t, f, s, d = self._modal_terms(t)
+        w, wn = self.omega, 0.5 * (s + d)
         # d/dt (cos wt - cos wn t) = wn sin(wn t) - w sin(w t)
         #   = (wn - w) sin(wn t) + w (sin(wn t) - sin(w t))
         #   = d sin(wn t) + 2 w cos(s t/2) sin(d t/2); divide by d*s:
