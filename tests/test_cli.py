@@ -38,6 +38,11 @@ def test_run_writes_probes_and_summary(tmp_path):
     # a second run into the same directory is refused, and --force allows it
     again = tisph("run", SCENES / "sloshing_v1.toml", "--out", out, "--t-end", "0.01", "--dp", "0.04")
     assert again.returncode == 2 and "already holds a run" in again.stderr
+    forced = tisph("run", SCENES / "sloshing_v1.toml", "--out", out, "--t-end", "0.01", "--dp", "0.04",
+                   "--set", "output.snapshot_interval=0", "--force")
+    assert forced.returncode == 0, forced.stderr
+    assert json.loads((out / "summary.json").read_text())["t_end_requested"] == 0.01
+    assert not (out / "snapshots.h5").exists()  # the earlier run's snapshots are gone, not passed off as new
 
 
 @pytest.mark.parametrize("args, words", [

@@ -23,7 +23,8 @@ from pathlib import Path
 
 from . import __version__
 from .config import Probe, Settings
-from .snapshots import CHECKPOINT, SNAPSHOTS, SnapshotError, SnapshotWriter, load_checkpoint, save_checkpoint
+from .snapshots import (CHECKPOINT, SNAPSHOTS, XDMF, SnapshotError, SnapshotWriter, load_checkpoint,
+                        save_checkpoint)
 from .solver import Solver
 
 RUN_FILES = ("probes.csv", "summary.json", SNAPSHOTS, CHECKPOINT)
@@ -119,6 +120,9 @@ class Run:
     def execute(self) -> dict:
         s = self.settings
         self.out_dir.mkdir(parents=True, exist_ok=True)
+        if not self.resume_state:  # --force: no file of an earlier run may pass for this one's
+            for name in RUN_FILES + (XDMF,):
+                (self.out_dir / name).unlink(missing_ok=True)
         t0 = time.perf_counter()
         solver = self.solver = Solver(s, arch=self.arch, precision=self.precision)
         setup_s = time.perf_counter() - t0
