@@ -49,10 +49,11 @@ def reference_rates(x, v, rho, kind, s, mass):
     return acc, drho
 
 
+@pytest.mark.parametrize("parallel", [False, True])
 @pytest.mark.parametrize("extra", [{}, {"physics": {"visco_bound_factor": 0.5, "alpha": 0.1}}])
-def test_force_pass_matches_the_plain_transcription(small_settings, extra):
+def test_force_pass_matches_the_plain_transcription(small_settings, extra, parallel):
     s = small_settings(motion={"type": "sinusoid", "amplitude": 0.02, "period": 0.3}, **extra)
-    solver = Solver(s)
+    solver = Solver(s, parallel=parallel)  # both the one-thread and the multi-thread compilations
     for _ in range(300):  # a disordered, moving state
         solver.step()
     solver.measure()  # sort and evaluate at the current state

@@ -31,7 +31,9 @@ class Solver:
     time-step reductions.
     """
 
-    def __init__(self, settings: Settings, arch: str = "cpu", precision: str = "f64"):
+    def __init__(self, settings: Settings, arch: str = "cpu", precision: str = "f64",
+                 parallel: bool | None = None):
+        """`parallel`: None picks by particle count (SERIAL_BELOW); True or False forces it (tests)."""
         backend.init(arch, precision)
         real = backend.real()
         self.settings = settings
@@ -40,9 +42,10 @@ class Solver:
         self.initial = build_particles(settings)
         self.particles = Particles(self.initial, real, shift=self.motion.position(0.0))
         cpu, n = arch == "cpu", self.particles.n
-        serial = cpu and n < SERIAL_BELOW
+        serial = cpu and n < SERIAL_BELOW if parallel is None else not parallel
+        serial_sort = cpu and n < SERIAL_SORT_BELOW if parallel is None else not parallel
         self.grid = Grid(self.particles, *self._domain_box(), cell_size=2.0 * settings.h,
-                         stable=cpu, serial=cpu and n < SERIAL_SORT_BELOW)
+                         stable=cpu, serial=serial_sort)
         self.models = Models.from_settings(settings)
         self.prm = RuntimeParams(real)
         self.set_runtime_params()
