@@ -64,3 +64,20 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, args, words):
 def test_missing_scene_file(tmp_path):
     r = tisph("run", tmp_path / "nope.toml", "--out", tmp_path / "o")
     assert r.returncode == 2 and "no such scene file" in r.stderr
+
+
+def test_f32_run_agrees_with_f64_on_a_short_run(tmp_path):
+    tables = {}
+    for precision in ("f64", "f32"):
+        out = tmp_path / precision
+        r = tisph("run", SCENES / "still_tank.toml", "--out", out, "--t-end", "0.05", "--dp", "0.02",
+                  "--precision", precision)
+        assert r.returncode == 0, r.stderr
+        assert json.loads((out / "summary.json").read_text())["precision"] == precision
+        with open(out / "probes.csv") as f:
+            tables[precision] = [[float(v) for v in row] for row in list(csv.reader(f))[1:]]
+    a, b = tables["f64"], tables["f32"]
+    assert len(a) == len(b) or abs(len(a) - len(b)) == 1  # the variable dt may cross an output later
+    for ra, rb in zip(a, b):
+        for name_col in (3, 4):  # the pressure probes, ~2-3 kPa
+            assert rb[name_col] == pytest.approx(ra[name_col], rel=2e-3, abs=5.0)

@@ -41,19 +41,22 @@ class Particles:
         self.dest = ti.field(ti.i32, self.n)
         # Boundary particles keep their tank-frame position by id: x = ref + S(t).
         self.bound_ref = ti.Vector.field(2, real, max(self.n_boundary, 1))
+        self.np_real = np.dtype(to_numpy_type(real))
         self._load(initial, shift)
 
     def _load(self, initial: InitialParticles, shift: float):
         order = np.argsort(initial.kind == FLUID, kind="stable")  # boundary first
         assert np.all(order == np.arange(self.n)), "scene must list boundary particles first"
-        zeros2 = np.zeros((self.n, 2))
-        x = initial.x + np.array([shift, 0.0])
+        f = self.np_real
+        zeros2 = np.zeros((self.n, 2), f)
+        x = (initial.x + np.array([shift, 0.0])).astype(f)
+        rho = initial.rho.astype(f)
         self.state.from_numpy({
-            "x": x, "v": zeros2, "rho": initial.rho,
-            "x_n": x, "v_n": zeros2, "rho_n": initial.rho,
+            "x": x, "v": zeros2, "rho": rho,
+            "x_n": x, "v_n": zeros2, "rho_n": rho,
             "kind": initial.kind.astype(np.int32), "pid": np.arange(self.n, dtype=np.int32)})
         if self.n_boundary:
-            self.bound_ref.from_numpy(initial.x[: self.n_boundary])
+            self.bound_ref.from_numpy(initial.x[: self.n_boundary].astype(f))
 
     def bytes_per_particle(self) -> float:
         """Field memory divided by the particle count (what `summary.json` reports)."""

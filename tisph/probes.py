@@ -19,6 +19,7 @@
 
 import numpy as np
 import taichi as ti
+from taichi.lang.util import to_numpy_type
 
 from . import kernels
 from .config import Probe
@@ -53,7 +54,7 @@ class ProbeSet:
         self.dp = dp
         self.z_top = ti.field(real, ())
         if points:
-            self.points.from_numpy(np.array(points, dtype=float))
+            self.points.from_numpy(np.array(points, dtype=np.dtype(to_numpy_type(real))))
 
     @property
     def names(self) -> list[str]:

@@ -121,7 +121,7 @@ class Solver:
         new = self.integrator.new_exclusions()
         if any(new):
             self.excluded = [a + b for a, b in zip(self.excluded, new)]
-            limit = self.settings["domain.excluded_max"] * ps_fluid(self)
+            limit = self.settings["domain.excluded_max"] * self.particles.n_fluid
             if sum(self.excluded) > limit:
                 causes = ", ".join(f"{n} {c}" for n, c in zip(self.excluded, Symplectic.CAUSES) if n)
                 return self._fail(f"{sum(self.excluded)} fluid particles excluded ({causes}), "
@@ -168,7 +168,7 @@ class Solver:
         return self.particles.n
 
     def active_fluid(self) -> int:
-        return ps_fluid(self) - sum(self.excluded)
+        return self.particles.n_fluid - sum(self.excluded)
 
     def bytes_per_particle(self) -> float:
         extra = self.grid.bytes() + 8 * 3 * self.probes.n_points
@@ -187,7 +187,3 @@ class Solver:
         d = self.particles.by_id()
         keep = d["pid"] >= self.particles.n_boundary
         return {k: a[keep] for k, a in d.items()}
-
-
-def ps_fluid(solver: Solver) -> int:
-    return solver.particles.n_fluid
