@@ -15,8 +15,9 @@ def brute_force(x, radius):
     return near.sum(axis=1), (near * ids[None, :]).sum(axis=1)
 
 
-@pytest.mark.parametrize("serial", [True, False])
-def test_grid_equals_brute_force_including_edges(serial):
+@pytest.mark.parametrize("serial, stable", [(True, True), (False, True), (False, False)])
+def test_grid_equals_brute_force_including_edges(serial, stable):
+    """stable=False is the GPU's atomic placement within a cell, compiled here on CPU."""
     rng = np.random.default_rng(7)
     lo, hi, cell = (-0.1, -0.05), (0.5, 0.3), 0.026
     n = 1500
@@ -28,7 +29,7 @@ def test_grid_equals_brute_force_including_edges(serial):
     x[600:800, 1] = hi[1] - rng.uniform(1e-9, 1e-3, 200)
     initial = InitialParticles(x, np.full(n, FLUID, np.int32), np.full(n, 1000.0), 0.0, 1.0, 1.0, 0.01, 0.01)
     ps = Particles(initial, backend.real())
-    grid = Grid(ps, lo, hi, cell, stable=True, serial=serial)
+    grid = Grid(ps, lo, hi, cell, stable=stable, serial=serial)
     grid.sort()
     count, idsum = np.zeros(n, np.int32), np.zeros(n, np.int32)
     grid.count_neighbours(cell, count, idsum)
