@@ -85,6 +85,27 @@ class Solver:
                      eta2=0.01 * h * h, rho_min=s["domain.rho_min"], rho_max=s["domain.rho_max"])
         self.dt_min = s["time.coefdtmin"] * h / s.c0
 
+    def set_models(self, **choices: str) -> None:
+        """Switch models by name on a live solver, e.g. set_models(kernel="cubic").
+
+        The choice reaches the kernels as a compile-time argument on the next call
+        (one compile per new combination, cached after): never through an attribute
+        read by ti.static, which would keep the first compiled branch.
+        """
+        from .config import PARAM_BY_KEY
+
+        values = dict(self.settings.values)
+        for name, value in choices.items():
+            values[f"physics.{name}"] = PARAM_BY_KEY[f"physics.{name}"].check(value, "")
+        self.settings.values = values
+        self.models = Models.from_settings(self.settings)
+        self._forces_fresh = False
+
+    def set_number(self, name: str, value: float) -> None:
+        """Change a runtime number (alpha, delta, ...) between steps; nothing recompiles."""
+        self.prm.set(**{name: value})
+        self._forces_fresh = False
+
     # -- stepping -----------------------------------------------------------
     def _evaluate(self) -> None:
         """Sort the particles into the grid, then the fused force pass."""
