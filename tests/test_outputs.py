@@ -1,7 +1,6 @@
 """Outputs a user can trust: HDF5 round trip, XDMF, resume, interrupted and killed runs."""
 import csv
 import json
-import os
 import signal
 import subprocess
 import sys

@@ -3,7 +3,6 @@ import io
 import json
 
 import numpy as np
-import pytest
 
 from tisph.motion import Sinusoid
 from tisph.runner import Progress, run
