@@ -19,8 +19,9 @@ def wendland_grad_factor(r, h):
 
 
 def reference_rates(x, v, rho, kind, s, mass):
-    h, c0, rho0, gamma = s.h, s.c0, s["physics.rho0"], s["physics.gamma"]
+    h, c0, rho0, gamma, g = s.h, s.c0, s["physics.rho0"], s["physics.gamma"], s["physics.gravity"]
     alpha, alpha_b, delta = s["physics.alpha"], s["physics.visco_bound_factor"], s["physics.delta"]
+    nu, laminar = s["physics.nu"], s["physics.viscosity"] == "laminar"
     b_tait = c0 ** 2 * rho0 / gamma
     p = b_tait * ((rho / rho0) ** gamma - 1.0)
     c = c0 * (rho / rho0) ** ((gamma - 1.0) / 2.0)
@@ -37,12 +38,23 @@ def reference_rates(x, v, rho, kind, s, mass):
     drho = np.where(fluid, drho, np.sum(mass * dvr * f * fluid[None, :], axis=1))
     cbar = 0.5 * (c[:, None] + c[None, :])
     mu = h * dvr / (r2 + eta2)
-    a_ab = np.where(fluid[None, :], alpha, alpha * alpha_b)
-    pi = np.where(dvr < 0, -a_ab * cbar * mu / (0.5 * (rho[:, None] + rho[None, :])), 0.0)
+    wall = np.where(fluid[None, :], 1.0, alpha_b)
+    pi = np.where(dvr < 0, -alpha * wall * cbar * mu / (0.5 * (rho[:, None] + rho[None, :])), 0.0)
+    if laminar:  # Lo & Shao 2002
+        pi = 0.0 * pi
     coef = mass * ((p[:, None] + p[None, :]) / (rho[:, None] * rho[None, :]) + pi) * f
     acc = -np.sum(coef[:, :, None] * r, axis=1)
-    acc[:, 1] -= s["physics.gravity"]
-    psi_dot = -2.0 * (rho[None, :] - rho[:, None]) * r2 * f / (r2 + eta2)
+    if laminar:
+        lam = mass * 4.0 * nu * wall * r2 * f / ((rho[:, None] + rho[None, :]) * (r2 + eta2))
+        acc += np.sum(lam[:, :, None] * vab, axis=1)
+    acc[:, 1] -= g
+    drho_ba = rho[None, :] - rho[:, None]
+    if s["physics.density_diffusion"] == "fourtakas":  # Fourtakas et al. 2019
+        z_ab = x[:, None, 1] - x[None, :, 1]
+        drho_ba = drho_ba - rho0 * ((1.0 + rho0 * g * z_ab / b_tait) ** (1.0 / gamma) - 1.0)
+    elif s["physics.density_diffusion"] == "none":
+        drho_ba = 0.0 * drho_ba
+    psi_dot = -2.0 * drho_ba * r2 * f / (r2 + eta2)
     diffusion = np.sum(delta * h * cbar * (mass / rho[None, :]) * psi_dot * pair_fluid, axis=1)
     drho = drho + np.where(fluid, diffusion, 0.0)
     acc[~fluid] = 0.0
@@ -50,7 +62,12 @@ def reference_rates(x, v, rho, kind, s, mass):
 
 
 @pytest.mark.parametrize("parallel", [False, True])
-@pytest.mark.parametrize("extra", [{}, {"physics": {"visco_bound_factor": 0.5, "alpha": 0.1}}])
+@pytest.mark.parametrize("extra", [
+    {},
+    {"physics": {"visco_bound_factor": 0.5, "alpha": 0.1}},
+    {"physics": {"viscosity": "laminar", "nu": 1e-3, "visco_bound_factor": 0.5, "density_diffusion": "fourtakas"}},
+    {"physics": {"density_diffusion": "none"}},
+], ids=["thesis", "wall-viscosity", "laminar-fourtakas", "no-diffusion"])
 def test_force_pass_matches_the_plain_transcription(small_settings, extra, parallel):
     s = small_settings(motion={"type": "sinusoid", "amplitude": 0.02, "period": 0.3}, **extra)
     solver = Solver(s, parallel=parallel)  # both the one-thread and the multi-thread compilations
@@ -66,3 +83,19 @@ def test_force_pass_matches_the_plain_transcription(small_settings, extra, paral
     ref_acc, ref_drho = reference_rates(x, v, rho, kind, s, solver.initial.mass(s["physics.rho0"]))
     np.testing.assert_allclose(acc, ref_acc, rtol=1e-9, atol=1e-9 * np.abs(ref_acc).max())
     np.testing.assert_allclose(drho, ref_drho, rtol=1e-9, atol=1e-9 * np.abs(ref_drho).max())
+
+
+def test_fourtakas_removes_the_hydrostatic_bias_of_molteni(small_settings):
+    """Water at rest at hydrostatic density: the only density rate is the diffusion term.
+
+    Molteni-Colagrossi diffuses the hydrostatic density gradient itself (largest where the
+    kernel is cut by the surface or the walls); Fourtakas et al. subtract that part.
+    """
+    rates = {}
+    for name in ("molteni", "fourtakas"):
+        solver = Solver(small_settings(physics={"density_diffusion": name}))
+        solver.measure()
+        fluid = solver.particles.state.kind.to_numpy() == FLUID
+        rates[name] = np.abs(solver.particles.drho.to_numpy()[fluid]).max()
+    assert rates["molteni"] > 1.0  # kg/m^3/s: a real spurious flux
+    assert rates["fourtakas"] < 0.05 * rates["molteni"]

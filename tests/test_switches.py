@@ -19,7 +19,8 @@ def live(small_settings):
     return solver, solver.save_state()
 
 
-@pytest.mark.parametrize("switch, other", [("kernel", "cubic"), ("eos", "linear"), ("density_diffusion", "none")])
+@pytest.mark.parametrize("switch, other", [("kernel", "cubic"), ("eos", "linear"), ("density_diffusion", "none"),
+                                           ("density_diffusion", "fourtakas"), ("viscosity", "laminar")])
 def test_flipping_a_model_changes_the_run_and_flipping_back_restores_it(live, switch, other):
     solver, saved = live
     first = run_from(solver, saved)

@@ -2,10 +2,17 @@
 
 - continuity (thesis eq. 2.4):  drho_a/dt = sum_b m v_ab . grad W_ab
 - momentum (eq. 2.11):          dv_a/dt  = -sum_b m (P_a/(rho_a rho_b) + P_b/(rho_a rho_b) + Pi_ab) grad W_ab + g
-- Monaghan (1992) artificial viscosity:
+- viscosity, one of
+  Monaghan (1992) artificial viscosity ("artificial"):
       Pi_ab = -alpha cbar mu_ab / rhobar  if v_ab . r_ab < 0,  mu_ab = h v_ab . r_ab / (r_ab^2 + eta^2)
-- Molteni & Colagrossi (2009) density diffusion, fluid-fluid pairs:
+  Lo & Shao (2002) laminar viscosity ("laminar"):
+      + sum_b m 4 nu (r_ab . grad W_ab) / ((rho_a + rho_b)(r_ab^2 + eta^2)) v_ab
+- density diffusion between fluid particles, one of
+  Molteni & Colagrossi (2009) ("molteni"):
       + delta h cbar sum_b (m / rho_b) psi_ab . grad W_ab,  psi_ab = 2 (rho_b - rho_a) r_ba / (r_ab^2 + eta^2)
+  Fourtakas et al. (2019) ("fourtakas"): the same with rho_b - rho_a less its hydrostatic
+      part rho0 ((1 + rho0 g (z_a - z_b) / B)^(1/gamma) - 1) (linear EOS: rho0 g (z_a - z_b) / c0^2),
+      which the plain term turns into a spurious flux under gravity
 - the Monaghan & Kos (1999) time-step limits, reduced over fluid particles:
       max |dv/dt|  and  min h / (c_a + max_b |h v_ab . r_ab / (r_ab^2 + eta^2)|).
 
@@ -25,6 +32,12 @@ from .particles import EXCLUDED
 from .scene import FLUID
 
 
+ARTIFICIAL, LAMINAR = 0, 1
+VISCOSITY = {"artificial": ARTIFICIAL, "laminar": LAMINAR}
+NO_DIFFUSION, MOLTENI, FOURTAKAS = 0, 1, 2
+DIFFUSION = {"none": NO_DIFFUSION, "molteni": MOLTENI, "fourtakas": FOURTAKAS}
+
+
 @dataclass(frozen=True)
 class Models:
     """Compile-time model switches (hashable: each combination compiles once)."""
@@ -32,20 +45,22 @@ class Models:
     kernel: int = kernels.WENDLAND
     eos: int = eos.TAIT
     gamma_is_7: bool = True
-    density_diffusion: bool = True
+    viscosity: int = ARTIFICIAL
+    density_diffusion: int = MOLTENI
 
     @classmethod
     def from_settings(cls, s: Settings) -> "Models":
         return cls(kernel=kernels.BY_NAME[s["physics.kernel"]], eos=eos.BY_NAME[s["physics.eos"]],
                    gamma_is_7=s["physics.gamma"] == 7.0,
-                   density_diffusion=s["physics.density_diffusion"] == "molteni")
+                   viscosity=VISCOSITY[s["physics.viscosity"]],
+                   density_diffusion=DIFFUSION[s["physics.density_diffusion"]])
 
 
 @ti.data_oriented
 class RuntimeParams:
     """Numbers the kernels read from 0-D fields: a slider may change them between steps."""
 
-    NAMES = ("h", "m", "rho0", "c0", "gamma", "g", "alpha", "alpha_bound", "delta", "eta2",
+    NAMES = ("h", "m", "rho0", "c0", "gamma", "g", "alpha", "alpha_bound", "nu", "delta", "eta2",
              "rho_min", "rho_max")
 
     def __init__(self, real):
@@ -124,7 +139,8 @@ class Interaction:
         p, c, inv_rho = ti.static(self.ps.p, self.ps.c, self.ps.inv_rho)
         prm = self.prm
         h, m, eta2 = prm.h[None], prm.m[None], prm.eta2[None]
-        alpha, alpha_bound, delta_h = prm.alpha[None], prm.alpha_bound[None], prm.delta[None] * h
+        alpha, alpha_bound, nu, delta_h = prm.alpha[None], prm.alpha_bound[None], prm.nu[None], prm.delta[None] * h
+        rho0_g, c0, gamma = prm.rho0[None] * prm.g[None], prm.c0[None], prm.gamma[None]
         inv_h = 1.0 / h
         a_h2 = kernels.normalisation(models.kernel, h) * inv_h * inv_h
         support2 = 4.0 * h * h
@@ -147,18 +163,36 @@ class Interaction:
                     drho += m * dvr * f
                     cbar = 0.5 * (c_a + c[b])
                     fluid_b = kind[b] == FLUID
+                    wall_factor = 1.0 if fluid_b else alpha_bound
                     pi_ab = 0.0
-                    if dvr < 0.0:
-                        a_ab = alpha if fluid_b else alpha * alpha_bound
-                        pi_ab = -2.0 * a_ab * cbar * mu / (rho_a + rho[b])
+                    if ti.static(models.viscosity == ARTIFICIAL):
+                        if dvr < 0.0:
+                            pi_ab = -2.0 * alpha * wall_factor * cbar * mu / (rho_a + rho[b])
+                    else:
+                        acc += 4.0 * m * nu * wall_factor * r2 * f * inv_r2 / (rho_a + rho[b]) * (va - v[b])
                     acc -= (m_inv_rho_a * (p_a + p[b]) * inv_rho[b] + m * pi_ab) * f * r
-                    if ti.static(models.density_diffusion):
+                    if ti.static(models.density_diffusion != NO_DIFFUSION):
                         if fluid_b:  # psi_ab . grad W_ab = -2 (rho_b - rho_a) r^2 F / (r^2 + eta^2)
-                            drho -= delta_h * cbar * m * inv_rho[b] * 2.0 * (rho[b] - rho_a) * r2 * f * inv_r2
+                            drho_ba = rho[b] - rho_a
+                            if ti.static(models.density_diffusion == FOURTAKAS):
+                                drho_ba -= self._hydrostatic_difference(models, r[1], rho0_g, c0, gamma)
+                            drho -= delta_h * cbar * m * inv_rho[b] * 2.0 * drho_ba * r2 * f * inv_r2
         acc[1] -= prm.g[None]
         ti.atomic_max(self.acc_max[None], acc.norm())
         ti.atomic_min(self.dt_cv_min[None], h / (c_a + visc_dt))
         return acc, drho
+
+    @ti.func
+    def _hydrostatic_difference(self, models: ti.template(), z_ab, rho0_g, c0, gamma):
+        """rho_b - rho_a of still water for z_a - z_b = z_ab (Fourtakas et al. 2019)."""
+        rho0 = self.prm.rho0[None]
+        result = 0.0
+        if ti.static(models.eos == eos.TAIT):
+            b = c0 * c0 * rho0 / gamma
+            result = rho0 * (ti.pow(1.0 + rho0_g * z_ab / b, 1.0 / gamma) - 1.0)
+        else:
+            result = rho0_g * z_ab / (c0 * c0)
+        return result
 
     def time_step(self, cfl: float) -> float:
         """dt = CFL min(sqrt(h / max|F|), min h / (c + visc)) (Monaghan & Kos 1999)."""

@@ -7,7 +7,7 @@ import numpy as np
 
 from . import backend
 from .config import Settings
-from .forces import Interaction, Models, RuntimeParams
+from .forces import LAMINAR, Interaction, Models, RuntimeParams
 from .grid import Grid
 from .integrators import Symplectic
 from .motion import motion_from_settings
@@ -81,7 +81,7 @@ class Solver:
         h = s.h
         self.prm.set(h=h, m=self.initial.mass(s["physics.rho0"]), rho0=s["physics.rho0"], c0=s.c0,
                      gamma=s["physics.gamma"], g=s["physics.gravity"], alpha=s["physics.alpha"],
-                     alpha_bound=s["physics.visco_bound_factor"], delta=s["physics.delta"],
+                     alpha_bound=s["physics.visco_bound_factor"], nu=s["physics.nu"], delta=s["physics.delta"],
                      eta2=0.01 * h * h, rho_min=s["domain.rho_min"], rho_max=s["domain.rho_max"])
         self.dt_min = s["time.coefdtmin"] * h / s.c0
 
@@ -114,6 +114,8 @@ class Solver:
 
     def _time_step(self) -> float:
         dt = self.interaction.time_step(self.settings["time.cfl"])
+        if self.models.viscosity == LAMINAR and self.prm.get("nu") > 0:  # viscous diffusion (Morris et al. 1997)
+            dt = min(dt, 0.125 * self.settings.h ** 2 / self.prm.get("nu"))
         if not math.isfinite(dt) or dt <= 0.0:
             return float("nan")
         if dt < self.dt_min:
