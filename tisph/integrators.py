@@ -1,8 +1,16 @@
-"""Symplectic position-Verlet stages (Leimkuhler et al. 1996, in DualSPHysics' form).
+"""Time integration (SPEC section 5), in DualSPHysics' forms.
 
+Symplectic position Verlet (Leimkuhler et al. 1996), two force evaluations a step:
     predictor:  r^{n+1/2} = r^n + dt/2 v^n,  v^{n+1/2} = v^n + dt/2 F^n,  rho^{n+1/2} = rho^n + dt/2 D^n
     corrector:  v^{n+1} = v^n + dt F^{n+1/2},  r^{n+1} = r^n + dt (v^{n+1} + v^n) / 2,
                 rho^{n+1} = rho^n (2 - eps) / (2 + eps),  eps = -(D^{n+1/2} / rho^{n+1/2}) dt
+
+Verlet (Verlet 1967; DualSPHysics), one force evaluation a step, with the level n - 1
+kept in the x_n / v_n / rho_n slots:
+    v^{n+1} = v^{n-1} + 2 dt F^n,  r^{n+1} = r^n + dt v^n + dt^2 F^n / 2,  rho^{n+1} = rho^{n-1} + 2 dt D^n,
+and every `time.verlet_steps` steps (and the first) a plain Euler step
+v^{n+1} = v^n + dt F^n, rho^{n+1} = rho^n + dt D^n, which keeps the two leapfrog
+chains from drifting apart.
 
 Boundary particles are moved by the prescribed tank motion (x = x_ref + S(t),
 v = dS/dt) and integrate only their density, which never falls below rho0.
@@ -23,14 +31,60 @@ def _is_finite(x) -> bool:
 
 
 @ti.data_oriented
-class Symplectic:
+class Integrator:
+    """What both schemes share: boundary motion and the exclusion of failed fluid particles."""
+
     OUT_OF_BOX, DENSITY, NON_FINITE = 0, 1, 2
     CAUSES = ("left the domain", "density outside [rho_min, rho_max]", "non-finite values")
+    evaluations_per_step = 1
 
     def __init__(self, ps, grid, prm, serial: bool = False):
         self.ps, self.grid, self.prm = ps, grid, prm
         self.serial = serial
-        self.excluded = ti.field(ti.i32, 3)  # new exclusions of the last corrector, by cause
+        self.excluded = ti.field(ti.i32, 3)  # new exclusions of the last stage, by cause
+
+    @ti.func
+    def _finish_fluid(self, i, x, v, rho) -> ti.i32:
+        """Store a fluid particle's new state; exclude it if it failed. Returns 1 if excluded."""
+        self.ps.state.x[i], self.ps.state.v[i], self.ps.state.rho[i] = x, v, rho
+        ix, iz = self.grid.cell_xz(x)
+        cause = -1
+        if not (_is_finite(x[0]) and _is_finite(x[1]) and _is_finite(v[0]) and _is_finite(v[1])
+                and _is_finite(rho)):
+            cause = self.NON_FINITE
+        elif not self.grid.inside(ix, iz):
+            cause = self.OUT_OF_BOX
+        elif rho < self.prm.rho_min[None] or rho > self.prm.rho_max[None]:
+            cause = self.DENSITY
+        excluded = 0
+        if cause >= 0:
+            self.ps.state.kind[i] = EXCLUDED
+            self.ps.state.v[i] = ti.Vector([0.0, 0.0])
+            ti.atomic_add(self.excluded[cause], 1)
+            excluded = 1
+        return excluded
+
+    @ti.func
+    def _move_boundary(self, i, shift, tank_v):
+        self.ps.state.x[i] = self.ps.bound_ref[self.ps.state.pid[i]] + ti.Vector([shift, 0.0])
+        self.ps.state.v[i] = ti.Vector([tank_v, 0.0])
+
+    @ti.kernel
+    def place_boundary(self, shift: float, tank_v: float):
+        """Put the boundary particles where the motion says at the start of a run."""
+        ti.loop_config(serialize=self.serial)
+        for i in range(self.ps.n):
+            kind = self.ps.state.kind[i]
+            if kind != FLUID and kind != EXCLUDED:
+                self._move_boundary(i, shift, tank_v)
+
+    def new_exclusions(self) -> list[int]:
+        return [int(n) for n in self.excluded.to_numpy()]
+
+
+@ti.data_oriented
+class Symplectic(Integrator):
+    evaluations_per_step = 2
 
     @ti.kernel
     def predictor(self, dt: float, shift: float, tank_v: float):
@@ -53,7 +107,7 @@ class Symplectic:
     @ti.kernel
     def corrector(self, dt: float, shift: float, tank_v: float) -> ti.i32:
         """The corrector stage; returns how many fluid particles it excluded."""
-        rho0, rho_min, rho_max = self.prm.rho0[None], self.prm.rho_min[None], self.prm.rho_max[None]
+        rho0 = self.prm.rho0[None]
         for c in ti.static(range(3)):
             self.excluded[c] = 0
         n_new = 0
@@ -67,40 +121,36 @@ class Symplectic:
                 if kind == FLUID:
                     v_n = self.ps.state.v_n[i]
                     v = v_n + dt * self.ps.acc[i]
-                    x = self.ps.state.x_n[i] + 0.5 * dt * (v + v_n)
-                    self.ps.state.x[i], self.ps.state.v[i], self.ps.state.rho[i] = x, v, rho
-                    ix, iz = self.grid.cell_xz(x)
-                    cause = -1
-                    if not (_is_finite(x[0]) and _is_finite(x[1]) and _is_finite(v[0]) and _is_finite(v[1])
-                            and _is_finite(rho)):
-                        cause = self.NON_FINITE
-                    elif not self.grid.inside(ix, iz):
-                        cause = self.OUT_OF_BOX
-                    elif rho < rho_min or rho > rho_max:
-                        cause = self.DENSITY
-                    if cause >= 0:
-                        self.ps.state.kind[i] = EXCLUDED
-                        self.ps.state.v[i] = ti.Vector([0.0, 0.0])
-                        ti.atomic_add(self.excluded[cause], 1)
-                        n_new += 1
+                    n_new += self._finish_fluid(i, self.ps.state.x_n[i] + 0.5 * dt * (v + v_n), v, rho)
                 else:
                     self._move_boundary(i, shift, tank_v)
                     self.ps.state.rho[i] = ti.max(rho, rho0)
         return n_new
 
-    @ti.func
-    def _move_boundary(self, i, shift, tank_v):
-        self.ps.state.x[i] = self.ps.bound_ref[self.ps.state.pid[i]] + ti.Vector([shift, 0.0])
-        self.ps.state.v[i] = ti.Vector([tank_v, 0.0])
 
+@ti.data_oriented
+class Verlet(Integrator):
     @ti.kernel
-    def place_boundary(self, shift: float, tank_v: float):
-        """Put the boundary particles where the motion says at the start of a run."""
+    def step(self, dt: float, shift: float, tank_v: float, euler: ti.i32) -> ti.i32:
+        """One Verlet (or Euler) step from the forces at level n; returns how many it excluded."""
+        rho0 = self.prm.rho0[None]
+        for c in ti.static(range(3)):
+            self.excluded[c] = 0
+        n_new = 0
         ti.loop_config(serialize=self.serial)
         for i in range(self.ps.n):
             kind = self.ps.state.kind[i]
-            if kind != FLUID and kind != EXCLUDED:
-                self._move_boundary(i, shift, tank_v)
-
-    def new_exclusions(self) -> list[int]:
-        return [int(n) for n in self.excluded.to_numpy()]
+            if kind != EXCLUDED:
+                x, v, rho = self.ps.state.x[i], self.ps.state.v[i], self.ps.state.rho[i]
+                v_back, rho_back, span = self.ps.state.v_n[i], self.ps.state.rho_n[i], 2.0 * dt
+                if euler:
+                    v_back, rho_back, span = v, rho, dt
+                self.ps.state.x_n[i], self.ps.state.v_n[i], self.ps.state.rho_n[i] = x, v, rho
+                rho_new = rho_back + span * self.ps.drho[i]
+                if kind == FLUID:
+                    f = self.ps.acc[i]
+                    n_new += self._finish_fluid(i, x + dt * v + 0.5 * dt * dt * f, v_back + span * f, rho_new)
+                else:
+                    self._move_boundary(i, shift, tank_v)
+                    self.ps.state.rho[i] = ti.max(rho_new, rho0)
+        return n_new

@@ -1,7 +1,7 @@
 """Particle storage: Taichi structure-of-arrays fields, reordered by cell each evaluation.
 
 `state` holds what the neighbour sort permutes (positions, velocities, densities,
-the Symplectic step's saved level n, kind and a permanent id); `scratch` is the
+the integrator's saved level (n for Symplectic, n - 1 for Verlet), kind and a permanent id); `scratch` is the
 sort's buffer.  Per-evaluation results (acc, drho, p, c, cell) are not permuted:
 they are recomputed after every sort.
 """

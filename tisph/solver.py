@@ -9,7 +9,7 @@ from . import backend
 from .config import Settings
 from .forces import LAMINAR, Interaction, Models, RuntimeParams
 from .grid import Grid
-from .integrators import Symplectic
+from .integrators import Integrator, Symplectic, Verlet
 from .motion import motion_from_settings
 from .particles import Particles
 from .probes import ProbeSet
@@ -26,7 +26,7 @@ SERIAL_SORT_BELOW = 60000
 class Solver:
     """Weakly compressible SPH in a moving 2-D tank (SPEC sections 3-6).
 
-    `step()` advances one Symplectic step with the variable time step; the
+    `step()` advances one Symplectic (or Verlet) step with the variable time step; the
     state stays on the device, Python only launches kernels and reads back the
     time-step reductions.
     """
@@ -50,14 +50,15 @@ class Solver:
         self.prm = RuntimeParams(real)
         self.set_runtime_params()
         self.interaction = Interaction(self.particles, self.grid, self.prm, real, serial)
-        self.integrator = Symplectic(self.particles, self.grid, self.prm, serial)
+        scheme = Verlet if settings["time.integrator"] == "verlet" else Symplectic
+        self.integrator = scheme(self.particles, self.grid, self.prm, serial)
         self.probes = ProbeSet(self.particles, self.grid, self.prm, settings.probes, settings["tank.height"],
                                settings.dp, self.initial.still_level, real, serial)
         self.t = 0.0
         self.steps = 0
         self.dt = 0.0
         self.dt_floor_steps = 0
-        self.excluded = [0, 0, 0]  # by cause, Symplectic.CAUSES
+        self.excluded = [0, 0, 0]  # by cause, Integrator.CAUSES
         self.status, self.reason = "ok", ""
         self._forces_fresh = False  # forces at the current state already evaluated
         self.integrator.place_boundary(self.motion.position(0.0), self.motion.velocity(0.0))
@@ -124,7 +125,7 @@ class Solver:
         return dt
 
     def step(self) -> bool:
-        """One Symplectic step (DualSPHysics' ComputeStep_Sym); False once the run is unstable."""
+        """One time step (DualSPHysics' ComputeStep_Sym or _Ver); False once the run is unstable."""
         if self.status != "ok":
             return False
         motion, t = self.motion, self.t
@@ -134,9 +135,13 @@ class Solver:
         dt = self._time_step()  # CFL limit from those forces
         if math.isnan(dt):
             return self._fail("the time step is not finite (forces blew up)")
-        self.integrator.predictor(dt, motion.position(t + 0.5 * dt), motion.velocity(t + 0.5 * dt))
-        self._evaluate()  # forces at level n + 1/2
-        n_new = self.integrator.corrector(dt, motion.position(t + dt), motion.velocity(t + dt))
+        if isinstance(self.integrator, Verlet):
+            euler = self.steps % self.settings["time.verlet_steps"] == 0
+            n_new = self.integrator.step(dt, motion.position(t + dt), motion.velocity(t + dt), int(euler))
+        else:
+            self.integrator.predictor(dt, motion.position(t + 0.5 * dt), motion.velocity(t + 0.5 * dt))
+            self._evaluate()  # forces at level n + 1/2
+            n_new = self.integrator.corrector(dt, motion.position(t + dt), motion.velocity(t + dt))
         self.t, self.dt, self.steps = t + dt, dt, self.steps + 1
         return self._check_exclusions() if n_new else True
 
@@ -146,7 +151,7 @@ class Solver:
             self.excluded = [a + b for a, b in zip(self.excluded, new)]
             limit = self.settings["domain.excluded_max"] * self.particles.n_fluid
             if sum(self.excluded) > limit:
-                causes = ", ".join(f"{n} {c}" for n, c in zip(self.excluded, Symplectic.CAUSES) if n)
+                causes = ", ".join(f"{n} {c}" for n, c in zip(self.excluded, Integrator.CAUSES) if n)
                 return self._fail(f"{sum(self.excluded)} fluid particles excluded ({causes}), "
                                   f"more than domain.excluded_max = {self.settings['domain.excluded_max']:g}")
         return True
