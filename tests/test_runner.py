@@ -34,8 +34,9 @@ def test_a_failing_run_is_reported_unstable_with_cause_step_and_time(small_setti
                        probes=[{"name": "p", "type": "pressure", "x": 0.15, "z": 0.05}])
     summary = run(s, tmp_path, progress_stream=io.StringIO())
     assert summary["status"] == "unstable"
-    assert "density outside" in summary["reason"] and "step 1" in summary["reason"]
-    assert summary["steps"] == 1 and summary["particles_excluded"] > 0.01 * summary["particles_fluid"]
+    assert "density outside" in summary["reason"] and "in step 1, from t = 0 s" in summary["reason"]
+    assert summary["steps"] == 0 and summary["t_end"] == 0.0  # the failed step is not taken
+    assert summary["particles_excluded"] > 0.01 * summary["particles_fluid"]
     assert json.loads((tmp_path / "summary.json").read_text())["status"] == "unstable"
 
 
@@ -54,3 +55,30 @@ def test_motion_file_reproduces_the_sinusoid(small_settings, tmp_path):
     assert scale > 1e-3
     # piecewise-linear position: velocity differs from the sinusoid by O(dt_table^2)
     assert np.abs(results[0] - results[1]).max() < 0.02 * scale
+
+
+def test_a_failed_step_keeps_the_last_good_state(small_settings):
+    solver = Solver(small_settings(domain={"rho_max": 1001.0}))
+    for _ in range(3):
+        solver.integrator.predictor(0.0, 0.0, 0.0)  # a no-op stage: level n saved
+    before = solver.particles.by_id()
+    solver.settings.values["domain.excluded_max"] = 0.0
+    assert not solver.step()
+    after = solver.particles.by_id()
+    np.testing.assert_array_equal(after["x"], before["x"])
+    np.testing.assert_array_equal(after["v"], before["v"])
+    np.testing.assert_array_equal(after["rho"], before["rho"])
+    failed = (after["kind"] == -1) & (before["kind"] == 0)
+    # the deep ones: rho > 1001 kg/m^3 below 0.08 m of water at c0 = 28 m/s
+    assert failed.any() and np.all(before["x"][failed, 1] < 0.2 - 0.08)
+
+
+def test_a_particle_inside_a_wall_is_caught(small_settings):
+    solver = Solver(small_settings())
+    d = solver.particles.state.to_numpy()
+    fluid = np.flatnonzero(d["kind"] == 0)
+    d["x"][fluid[0]] = [-0.012, 0.1]  # behind the first layer of the left wall
+    solver.particles.restore(d)
+    solver.step()
+    assert solver.excluded[3] == 1 and sum(solver.excluded) == 1
+    assert solver.status == "ok"  # one particle is within domain.excluded_max

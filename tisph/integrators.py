@@ -34,17 +34,29 @@ def _is_finite(x) -> bool:
 class Integrator:
     """What both schemes share: boundary motion and the exclusion of failed fluid particles."""
 
-    OUT_OF_BOX, DENSITY, NON_FINITE = 0, 1, 2
-    CAUSES = ("left the domain", "density outside [rho_min, rho_max]", "non-finite values")
+    OUT_OF_BOX, DENSITY, NON_FINITE, THROUGH_WALL = 0, 1, 2, 3
+    CAUSES = ("left the domain", "density outside [rho_min, rho_max]", "non-finite values",
+              "passed through a wall")
     evaluations_per_step = 1
 
-    def __init__(self, ps, grid, prm, serial: bool = False):
+    def __init__(self, ps, grid, prm, tank: tuple[float, float, float, float, bool], serial: bool = False):
+        """`tank`: inner length, height, dx, dz and whether it has a lid (tank frame)."""
         self.ps, self.grid, self.prm = ps, grid, prm
+        self.length, self.height, self.dx, self.dz, self.lid = tank
         self.serial = serial
-        self.excluded = ti.field(ti.i32, 3)  # new exclusions of the last stage, by cause
+        self.excluded = ti.field(ti.i32, len(self.CAUSES))  # new exclusions of the last stage, by cause
 
     @ti.func
-    def _finish_fluid(self, i, x, v, rho) -> ti.i32:
+    def _in_wall(self, x, shift) -> bool:
+        """Past the centre line of a wall's first particle layer, in the tank frame."""
+        xt = x[0] - shift
+        inside = xt < -0.5 * self.dx or xt > self.length + 0.5 * self.dx or x[1] < -0.5 * self.dz
+        if ti.static(self.lid):
+            inside = inside or x[1] > self.height + 0.5 * self.dz
+        return inside
+
+    @ti.func
+    def _finish_fluid(self, i, x, v, rho, shift) -> ti.i32:
         """Store a fluid particle's new state; exclude it if it failed. Returns 1 if excluded."""
         self.ps.state.x[i], self.ps.state.v[i], self.ps.state.rho[i] = x, v, rho
         ix, iz = self.grid.cell_xz(x)
@@ -54,6 +66,8 @@ class Integrator:
             cause = self.NON_FINITE
         elif not self.grid.inside(ix, iz):
             cause = self.OUT_OF_BOX
+        elif self._in_wall(x, shift):
+            cause = self.THROUGH_WALL
         elif rho < self.prm.rho_min[None] or rho > self.prm.rho_max[None]:
             cause = self.DENSITY
         excluded = 0
@@ -80,6 +94,18 @@ class Integrator:
 
     def new_exclusions(self) -> list[int]:
         return [int(n) for n in self.excluded.to_numpy()]
+
+    @ti.kernel
+    def back_to_level_n(self):
+        """Undo the last step: every particle back to the level n kept in the *_n slots.
+
+        Particles the step excluded stay marked, so the kept state shows which failed.
+        """
+        ti.loop_config(serialize=self.serial)
+        for i in range(self.ps.n):
+            self.ps.state.x[i] = self.ps.state.x_n[i]
+            self.ps.state.v[i] = self.ps.state.v_n[i]
+            self.ps.state.rho[i] = self.ps.state.rho_n[i]
 
 
 @ti.data_oriented
@@ -121,7 +147,7 @@ class Symplectic(Integrator):
                 if kind == FLUID:
                     v_n = self.ps.state.v_n[i]
                     v = v_n + dt * self.ps.acc[i]
-                    n_new += self._finish_fluid(i, self.ps.state.x_n[i] + 0.5 * dt * (v + v_n), v, rho)
+                    n_new += self._finish_fluid(i, self.ps.state.x_n[i] + 0.5 * dt * (v + v_n), v, rho, shift)
                 else:
                     self._move_boundary(i, shift, tank_v)
                     self.ps.state.rho[i] = ti.max(rho, rho0)
@@ -149,7 +175,8 @@ class Verlet(Integrator):
                 rho_new = rho_back + span * self.ps.drho[i]
                 if kind == FLUID:
                     f = self.ps.acc[i]
-                    n_new += self._finish_fluid(i, x + dt * v + 0.5 * dt * dt * f, v_back + span * f, rho_new)
+                    n_new += self._finish_fluid(i, x + dt * v + 0.5 * dt * dt * f, v_back + span * f, rho_new,
+                                                shift)
                 else:
                     self._move_boundary(i, shift, tank_v)
                     self.ps.state.rho[i] = ti.max(rho_new, rho0)

@@ -51,14 +51,15 @@ class Solver:
         self.set_runtime_params()
         self.interaction = Interaction(self.particles, self.grid, self.prm, real, serial)
         scheme = Verlet if settings["time.integrator"] == "verlet" else Symplectic
-        self.integrator = scheme(self.particles, self.grid, self.prm, serial)
+        tank = (self.initial.length, self.initial.height, self.initial.dx, self.initial.dz, settings["tank.lid"])
+        self.integrator = scheme(self.particles, self.grid, self.prm, tank, serial)
         self.probes = ProbeSet(self.particles, self.grid, self.prm, settings.probes, settings["tank.height"],
                                settings.dp, self.initial.still_level, real, serial)
         self.t = 0.0
         self.steps = 0
         self.dt = 0.0
         self.dt_floor_steps = 0
-        self.excluded = [0, 0, 0]  # by cause, Integrator.CAUSES
+        self.excluded = [0] * len(Integrator.CAUSES)
         self.status, self.reason = "ok", ""
         self._forces_fresh = False  # forces at the current state already evaluated
         self.integrator.place_boundary(self.motion.position(0.0), self.motion.velocity(0.0))
@@ -142,23 +143,27 @@ class Solver:
             self.integrator.predictor(dt, motion.position(t + 0.5 * dt), motion.velocity(t + 0.5 * dt))
             self._evaluate()  # forces at level n + 1/2
             n_new = self.integrator.corrector(dt, motion.position(t + dt), motion.velocity(t + dt))
+        if n_new and not self._exclusions_allowed():
+            self.integrator.back_to_level_n()  # keep the last good state
+            return False
         self.t, self.dt, self.steps = t + dt, dt, self.steps + 1
-        return self._check_exclusions() if n_new else True
-
-    def _check_exclusions(self) -> bool:
-        new = self.integrator.new_exclusions()
-        if any(new):
-            self.excluded = [a + b for a, b in zip(self.excluded, new)]
-            limit = self.settings["domain.excluded_max"] * self.particles.n_fluid
-            if sum(self.excluded) > limit:
-                causes = ", ".join(f"{n} {c}" for n, c in zip(self.excluded, Integrator.CAUSES) if n)
-                return self._fail(f"{sum(self.excluded)} fluid particles excluded ({causes}), "
-                                  f"more than domain.excluded_max = {self.settings['domain.excluded_max']:g}")
         return True
 
-    def _fail(self, reason: str) -> bool:
+    def _exclusions_allowed(self) -> bool:
+        new = self.integrator.new_exclusions()
+        self.excluded = [a + b for a, b in zip(self.excluded, new)]
+        limit = self.settings["domain.excluded_max"] * self.particles.n_fluid
+        if sum(self.excluded) <= limit:
+            return True
+        causes = ", ".join(f"{n} {c}" for n, c in zip(self.excluded, Integrator.CAUSES) if n)
+        self._fail(f"{sum(self.excluded)} fluid particles excluded ({causes}), "
+                   f"more than domain.excluded_max = {self.settings['domain.excluded_max']:g}", self.steps + 1)
+        return False
+
+    def _fail(self, reason: str, step: int | None = None) -> bool:
+        """Mark the run unstable; the state stays the last good one (step `self.steps`, time `self.t`)."""
         self.status = "unstable"
-        self.reason = f"{reason} at step {self.steps}, t = {self.t:.6g} s"
+        self.reason = f"{reason} in step {self.steps + 1 if step is None else step}, from t = {self.t:.6g} s"
         return False
 
     # -- measuring ----------------------------------------------------------
