@@ -10,7 +10,7 @@
   highest fluid particle within dp of the probe's x (tank frame) among those
   whose density says they are near the surface (rho - rho0 < rho0 g 2 dp / c0^2,
   i.e. hydrostatically within two particle layers of it), plus dp/2; the window
-  doubles up to 8 dp when it finds none.  Noisy at low resolution, as the thesis
+  doubles up to 8 dp when it finds none (NaN beyond).  Noisy at low resolution, as the thesis
   notes: the answer moves in steps of the particles' positions.
 - pressure: the Shepard-normalised interpolation sum_b P_b W V_b / sum_b W V_b
   over fluid neighbours of a tank-frame point, in Pa; 0 where no fluid is near
@@ -41,7 +41,9 @@ class ProbeSet:
         points, self.slices = [], []
         for p in probes:
             begin = len(points)
-            if p.type == "elevation":
+            if p.type == "elevation" and p.method == "max_particle":
+                pass  # measured from the particles directly, no sample column
+            elif p.type == "elevation":
                 zs = np.arange(0.0, tank_height + 0.5 * self.dz, self.dz)
                 points.extend((p.x, z) for z in zs)
             else:
