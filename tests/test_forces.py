@@ -99,3 +99,52 @@ def test_fourtakas_removes_the_hydrostatic_bias_of_molteni(small_settings):
         rates[name] = np.abs(solver.particles.drho.to_numpy()[fluid]).max()
     assert rates["molteni"] > 1.0  # kg/m^3/s: a real spurious flux
     assert rates["fourtakas"] < 0.05 * rates["molteni"]
+
+
+def reference_turbulence_acc(x, v, rho, kind, s, mass):
+    """SPEC section 4: the SPS / mixing-length stress divergence, written out pair by pair."""
+    h, dp, cs, ci = s.h, s.dp, s["physics.cs"], s["physics.ci"]
+    r = x[:, None, :] - x[None, :, :]
+    r2 = np.sum(r * r, axis=-1)
+    f = np.where(r2 < 4 * h * h, wendland_grad_factor(np.sqrt(r2), h), 0.0)
+    grad_w = f[:, :, None] * r
+    fluid = kind == FLUID
+    # grad v_a[i, j] = sum_b m/rho_b (v_b - v_a)_i (grad W_ab)_j over all neighbours
+    dv = v[None, :, :] - v[:, None, :]
+    grad = np.einsum("ab,abi,abj->aij", mass / rho[None, :] * np.ones_like(f), dv, grad_w)
+    strain = 0.5 * (grad + np.transpose(grad, (0, 2, 1)))
+    s2 = 2.0 * np.sum(strain * strain, axis=(1, 2))
+    delta = np.sqrt(2 * dp * dp) / 2 if s["physics.turbulence"] == "sps" else h
+    nu_t = (cs * delta) ** 2 * np.sqrt(s2)
+    eye = np.eye(2)[None]
+    tau = nu_t[:, None, None] * (2 * strain - 2 / 3 * np.trace(strain, axis1=1, axis2=2)[:, None, None] * eye)
+    if s["physics.turbulence"] == "sps":
+        tau -= (2 / 3 * ci * delta ** 2 * s2)[:, None, None] * eye
+    tau[~fluid] = 0.0
+    t_over_rho = tau / rho[:, None, None]
+    pair = t_over_rho[:, None] + t_over_rho[None, :]  # T_b = 0 for walls already
+    acc = mass * np.einsum("abij,abj->ai", pair, grad_w)
+    acc[~fluid] = 0.0
+    return acc
+
+
+@pytest.mark.parametrize("model", ["sps", "mixing_length"])
+def test_turbulence_term_matches_the_plain_transcription(small_settings, model):
+    s = small_settings(motion={"type": "sinusoid", "amplitude": 0.02, "period": 0.3},
+                       physics={"viscosity": "laminar", "nu": 1e-4, "turbulence": model, "cs": 0.6})
+    solver = Solver(s)
+    for _ in range(300):
+        solver.step()
+    solver.measure()
+    with_model = solver.particles.acc.to_numpy()
+    solver.set_models(turbulence="none")
+    solver.measure()  # the same state without the model
+    without = solver.particles.acc.to_numpy()
+    d = solver.particles.state.to_numpy()
+    order = np.argsort(d["pid"])
+    x, v, rho, kind = (d[k][order] for k in ("x", "v", "rho", "kind"))
+    s.values["physics.turbulence"] = model
+    ref = reference_turbulence_acc(x, v, rho, kind, s, solver.initial.mass(s["physics.rho0"]))
+    got = (with_model - without)[order]
+    assert np.abs(ref).max() > 1e-3 * np.abs(with_model).max()  # the term is not negligible here
+    np.testing.assert_allclose(got, ref, rtol=1e-7, atol=1e-8 * np.abs(ref).max())

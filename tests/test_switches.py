@@ -20,7 +20,8 @@ def live(small_settings):
 
 
 @pytest.mark.parametrize("switch, other", [("kernel", "cubic"), ("eos", "linear"), ("density_diffusion", "none"),
-                                           ("density_diffusion", "fourtakas"), ("viscosity", "laminar")])
+                                           ("density_diffusion", "fourtakas"), ("viscosity", "laminar"),
+                                           ("turbulence", "sps"), ("turbulence", "mixing_length")])
 def test_flipping_a_model_changes_the_run_and_flipping_back_restores_it(live, switch, other):
     solver, saved = live
     first = run_from(solver, saved)

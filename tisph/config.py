@@ -123,6 +123,12 @@ PARAMS: tuple[Param, ...] = (
     P("physics", "visco_bound_factor", float, 1.0, "", 0.0, None,
       doc="multiplies alpha or nu for fluid-boundary pairs (DualSPHysics ViscoBoundFactor)"),
     P("physics", "nu", float, 1e-6, "m^2/s", 0.0, None, doc="kinematic viscosity of the laminar model"),
+    P("physics", "turbulence", str, "none", choices=("none", "sps", "mixing_length"),
+      doc="eddy viscosity on top of the viscosity model: none, SPS (Dalrymple & Rogers 2006) "
+          "or the mixing-length model (the thesis' RANS)"),
+    P("physics", "cs", float, 0.12, "", 0.0, None, doc="Smagorinsky constant C_s of sps and mixing_length"),
+    P("physics", "ci", float, 0.0066, "", 0.0, None, doc="isotropic (Blin) constant C_I of sps"),
+    P("physics", "body_force_x", float, 0.0, "m/s^2", doc="uniform acceleration along x (drives channel flow)"),
     P("physics", "density_diffusion", str, "molteni", choices=("none", "molteni", "fourtakas"),
       doc="density diffusion: none, Molteni & Colagrossi 2009, or Fourtakas et al. 2019"),
     P("physics", "delta", float, 0.1, "", 0.0, None, doc="delta-SPH coefficient"),

@@ -13,6 +13,10 @@
   Fourtakas et al. (2019) ("fourtakas"): the same with rho_b - rho_a less its hydrostatic
       part rho0 ((1 + rho0 g (z_a - z_b) / B)^(1/gamma) - 1) (linear EOS: rho0 g (z_a - z_b) / c0^2),
       which the plain term turns into a spurious flux under gravity
+- eddy-viscosity turbulence (SPS or mixing length, see `turbulence`): a first pass
+  over the neighbours gives each fluid particle its stress T = tau / rho, the fused pass
+  adds sum_b m (T_a / rho_a + T_b / rho_b) . grad W_ab
+- a uniform body force along x (channel flows)
 - the Monaghan & Kos (1999) time-step limits, reduced over fluid particles:
       max |dv/dt|  and  min h / (c_a + max_b |h v_ab . r_ab / (r_ab^2 + eta^2)|).
 
@@ -26,7 +30,7 @@ from dataclasses import dataclass
 
 import taichi as ti
 
-from . import eos, kernels
+from . import eos, kernels, turbulence
 from .config import Settings
 from .particles import EXCLUDED
 from .scene import FLUID
@@ -47,21 +51,23 @@ class Models:
     gamma_is_7: bool = True
     viscosity: int = ARTIFICIAL
     density_diffusion: int = MOLTENI
+    turbulence: int = turbulence.NO_TURBULENCE
 
     @classmethod
     def from_settings(cls, s: Settings) -> "Models":
         return cls(kernel=kernels.BY_NAME[s["physics.kernel"]], eos=eos.BY_NAME[s["physics.eos"]],
                    gamma_is_7=s["physics.gamma"] == 7.0,
                    viscosity=VISCOSITY[s["physics.viscosity"]],
-                   density_diffusion=DIFFUSION[s["physics.density_diffusion"]])
+                   density_diffusion=DIFFUSION[s["physics.density_diffusion"]],
+                   turbulence=turbulence.BY_NAME[s["physics.turbulence"]])
 
 
 @ti.data_oriented
 class RuntimeParams:
     """Numbers the kernels read from 0-D fields: a slider may change them between steps."""
 
-    NAMES = ("h", "m", "rho0", "c0", "gamma", "g", "alpha", "alpha_bound", "nu", "delta", "eta2",
-             "rho_min", "rho_max")
+    NAMES = ("h", "m", "rho0", "c0", "gamma", "g", "g_x", "alpha", "alpha_bound", "nu", "delta", "eta2",
+             "rho_min", "rho_max", "cs", "ci", "sps_delta")
 
     def __init__(self, real):
         for name in self.NAMES:
@@ -82,8 +88,21 @@ class Interaction:
     def __init__(self, ps, grid, prm: RuntimeParams, real, serial: bool = False):
         self.ps, self.grid, self.prm = ps, grid, prm
         self.serial = serial
+        self.real = real
         self.acc_max = ti.field(real, ())
         self.dt_cv_min = ti.field(real, ())
+        self.tau = None  # T = tau / rho (xx, xz, zz) per particle, allocated with a turbulence model
+
+    def allocate_for(self, models: Models) -> None:
+        """Allocate what `models` needs beyond the base fields (once; never freed)."""
+        if models.turbulence != turbulence.NO_TURBULENCE and self.tau is None:
+            self.tau = ti.Vector.field(3, self.real, self.ps.n)
+
+    def bytes(self) -> int:
+        """Memory of the model fields in use (the turbulence stress)."""
+        from .particles import field_bytes
+
+        return field_bytes(self.tau) if self.tau is not None else 0
 
     @ti.kernel
     def evaluate(self, models: ti.template()):
@@ -96,6 +115,13 @@ class Interaction:
             rho = ps.state.rho[i]
             ps.p[i], ps.c[i] = eos.pressure_and_sound(models.eos, models.gamma_is_7, rho, rho0, c0, gamma)
             ps.inv_rho[i] = 1.0 / rho
+        if ti.static(models.turbulence != turbulence.NO_TURBULENCE):
+            ti.loop_config(serialize=self.serial)
+            for a in range(ps.n):
+                tau = ti.Vector([0.0, 0.0, 0.0])
+                if ps.cell[a] != self.grid.out and ps.state.kind[a] == FLUID:
+                    tau = self._stress(models, a, ps.cell[a])
+                self.tau[a] = tau
         ti.loop_config(serialize=self.serial)
         for a in range(ps.n):
             ca, kind_a = ps.cell[a], ps.state.kind[a]
@@ -130,6 +156,28 @@ class Interaction:
         return drho
 
     @ti.func
+    def _stress(self, models: ti.template(), a, ca):
+        """The turbulence model's stress T_a from the velocity gradient over all neighbours."""
+        x, v = ti.static(self.ps.state.x, self.ps.state.v)
+        prm = self.prm
+        h, m = prm.h[None], prm.m[None]
+        inv_h = 1.0 / h
+        a_h2 = kernels.normalisation(models.kernel, h) * inv_h * inv_h
+        support2 = 4.0 * h * h
+        xa, va = x[a], v[a]
+        grad = ti.Matrix.zero(self.real, 2, 2)
+        ix, iz = ca % self.grid.ncx, ca // self.grid.ncx
+        for dz in ti.static(range(-1, 2)):
+            b0, b1 = self.grid.row_range(ix, iz + dz)
+            for b in range(b0, b1):
+                r = xa - x[b]
+                r2 = r.dot(r)
+                if r2 < support2:
+                    f = kernels.grad_factor_q(models.kernel, ti.sqrt(r2) * inv_h, a_h2)
+                    grad += (m * self.ps.inv_rho[b] * f) * (v[b] - va).outer_product(r)
+        return turbulence.stress(models.turbulence, grad, prm.cs[None], prm.ci[None], prm.sps_delta[None], h)
+
+    @ti.func
     def _fluid_sums(self, models: ti.template(), a, ca):
         """A fluid particle's acceleration and density rate: every term of the module docstring.
 
@@ -147,6 +195,9 @@ class Interaction:
         xa, va, rho_a, p_a, c_a = x[a], v[a], rho[a], p[a], c[a]
         m_inv_rho_a = m * inv_rho[a]
         acc = ti.Vector([0.0, 0.0])
+        tau_a = ti.Vector([0.0, 0.0, 0.0])
+        if ti.static(models.turbulence != turbulence.NO_TURBULENCE):
+            tau_a = self.tau[a] * inv_rho[a]
         drho, visc_dt = 0.0, 0.0
         ix, iz = ca % self.grid.ncx, ca // self.grid.ncx
         for dz in ti.static(range(-1, 2)):
@@ -171,13 +222,18 @@ class Interaction:
                     else:
                         acc += 4.0 * m * nu * wall_factor * r2 * f * inv_r2 / (rho_a + rho[b]) * (va - v[b])
                     acc -= (m_inv_rho_a * (p_a + p[b]) * inv_rho[b] + m * pi_ab) * f * r
+                    if ti.static(models.turbulence != turbulence.NO_TURBULENCE):
+                        tau_ab = tau_a
+                        if fluid_b:
+                            tau_ab += self.tau[b] * inv_rho[b]
+                        acc += m * f * turbulence.dot(tau_ab, r)
                     if ti.static(models.density_diffusion != NO_DIFFUSION):
                         if fluid_b:  # psi_ab . grad W_ab = -2 (rho_b - rho_a) r^2 F / (r^2 + eta^2)
                             drho_ba = rho[b] - rho_a
                             if ti.static(models.density_diffusion == FOURTAKAS):
                                 drho_ba -= self._hydrostatic_difference(models, r[1], rho0_g, c0, gamma)
                             drho -= delta_h * cbar * m * inv_rho[b] * 2.0 * drho_ba * r2 * f * inv_r2
-        acc[1] -= prm.g[None]
+        acc += ti.Vector([prm.g_x[None], -prm.g[None]])
         ti.atomic_max(self.acc_max[None], acc.norm())
         ti.atomic_min(self.dt_cv_min[None], h / (c_a + visc_dt))
         return acc, drho

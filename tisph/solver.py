@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from . import backend
+from . import backend, turbulence
 from .config import Settings
 from .forces import LAMINAR, Interaction, Models, RuntimeParams
 from .grid import Grid
@@ -50,6 +50,7 @@ class Solver:
         self.prm = RuntimeParams(real)
         self.set_runtime_params()
         self.interaction = Interaction(self.particles, self.grid, self.prm, real, serial)
+        self.interaction.allocate_for(self.models)
         scheme = Verlet if settings["time.integrator"] == "verlet" else Symplectic
         tank = (self.initial.length, self.initial.height, self.initial.dx, self.initial.dz, settings["tank.lid"])
         self.integrator = scheme(self.particles, self.grid, self.prm, tank, serial)
@@ -82,9 +83,11 @@ class Solver:
         s = self.settings
         h = s.h
         self.prm.set(h=h, m=self.initial.mass(s["physics.rho0"]), rho0=s["physics.rho0"], c0=s.c0,
-                     gamma=s["physics.gamma"], g=s["physics.gravity"], alpha=s["physics.alpha"],
+                     gamma=s["physics.gamma"], g=s["physics.gravity"], g_x=s["physics.body_force_x"],
+                     alpha=s["physics.alpha"],
                      alpha_bound=s["physics.visco_bound_factor"], nu=s["physics.nu"], delta=s["physics.delta"],
-                     eta2=0.01 * h * h, rho_min=s["domain.rho_min"], rho_max=s["domain.rho_max"])
+                     eta2=0.01 * h * h, rho_min=s["domain.rho_min"], rho_max=s["domain.rho_max"],
+                     cs=s["physics.cs"], ci=s["physics.ci"], sps_delta=turbulence.sps_delta(s.dp))
         self.dt_min = s["time.coefdtmin"] * h / s.c0
 
     def set_models(self, **choices: str) -> None:
@@ -101,6 +104,7 @@ class Solver:
             values[f"physics.{name}"] = PARAM_BY_KEY[f"physics.{name}"].check(value, "")
         self.settings.values = values
         self.models = Models.from_settings(self.settings)
+        self.interaction.allocate_for(self.models)
         self._forces_fresh = False
 
     def set_number(self, name: str, value: float) -> None:
@@ -204,7 +208,7 @@ class Solver:
         return self.particles.n_fluid - sum(self.excluded)
 
     def bytes_per_particle(self) -> float:
-        extra = self.grid.bytes() + 8 * 3 * self.probes.n_points
+        extra = self.grid.bytes() + 8 * 3 * self.probes.n_points + self.interaction.bytes()
         return self.particles.bytes_per_particle() + extra / self.particles.n
 
     def snapshot_fields(self) -> dict[str, np.ndarray]:
