@@ -82,3 +82,8 @@ def test_a_particle_inside_a_wall_is_caught(small_settings):
     solver.step()
     assert solver.excluded[3] == 1 and sum(solver.excluded) == 1
     assert solver.status == "ok"  # one particle is within domain.excluded_max
+    d = solver.particles.state.to_numpy()
+    d["x"][np.flatnonzero(d["kind"] == 0)[0]] = [0.1, 1e3]  # a second one leaves the domain
+    solver.particles.restore(d)
+    solver.step()
+    assert solver.excluded == [1, 0, 0, 1]  # each counted once: the counters start at zero every step

@@ -49,8 +49,10 @@ class Integrator:
     @ti.func
     def _in_wall(self, x, shift) -> bool:
         """Past the centre line of a wall's first particle layer, in the tank frame."""
-        xt = x[0] - shift
-        inside = xt < -0.5 * self.dx or xt > self.length + 0.5 * self.dx or x[1] < -0.5 * self.dz
+        inside = x[1] < -0.5 * self.dz
+        if ti.static(not self.grid.periodic):  # a periodic x has no side walls
+            xt = x[0] - shift
+            inside = inside or xt < -0.5 * self.dx or xt > self.length + 0.5 * self.dx
         if ti.static(self.lid):
             inside = inside or x[1] > self.height + 0.5 * self.dz
         return inside
@@ -58,6 +60,7 @@ class Integrator:
     @ti.func
     def _finish_fluid(self, i, x, v, rho, shift) -> ti.i32:
         """Store a fluid particle's new state; exclude it if it failed. Returns 1 if excluded."""
+        x = self.grid.wrap(x)
         self.ps.state.x[i], self.ps.state.v[i], self.ps.state.rho[i] = x, v, rho
         ix, iz = self.grid.cell_xz(x)
         cause = -1
@@ -123,7 +126,7 @@ class Symplectic(Integrator):
                 x, v, rho = self.ps.state.x[i], self.ps.state.v[i], self.ps.state.rho[i]
                 self.ps.state.x_n[i], self.ps.state.v_n[i], self.ps.state.rho_n[i] = x, v, rho
                 if kind == FLUID:
-                    self.ps.state.x[i] = x + half * v
+                    self.ps.state.x[i] = self.grid.wrap(x + half * v)
                     self.ps.state.v[i] = v + half * self.ps.acc[i]
                     self.ps.state.rho[i] = rho + half * self.ps.drho[i]
                 else:
@@ -134,7 +137,7 @@ class Symplectic(Integrator):
     def corrector(self, dt: float, shift: float, tank_v: float) -> ti.i32:
         """The corrector stage; returns how many fluid particles it excluded."""
         rho0 = self.prm.rho0[None]
-        for c in ti.static(range(3)):
+        for c in ti.static(range(len(self.CAUSES))):
             self.excluded[c] = 0
         n_new = 0
         ti.loop_config(serialize=self.serial)
@@ -160,7 +163,7 @@ class Verlet(Integrator):
     def step(self, dt: float, shift: float, tank_v: float, euler: ti.i32) -> ti.i32:
         """One Verlet (or Euler) step from the forces at level n; returns how many it excluded."""
         rho0 = self.prm.rho0[None]
-        for c in ti.static(range(3)):
+        for c in ti.static(range(len(self.CAUSES))):
             self.excluded[c] = 0
         n_new = 0
         ti.loop_config(serialize=self.serial)
