@@ -8,8 +8,11 @@ from tisph.particles import Particles
 from tisph.scene import FLUID, InitialParticles
 
 
-def brute_force(x, radius):
-    d2 = np.sum((x[:, None, :] - x[None, :, :]) ** 2, axis=-1)
+def brute_force(x, radius, period_x=0.0):
+    r = x[:, None, :] - x[None, :, :]
+    if period_x:  # the nearest periodic image
+        r[..., 0] -= period_x * np.round(r[..., 0] / period_x)
+    d2 = np.sum(r ** 2, axis=-1)
     near = (d2 < radius * radius) & ~np.eye(len(x), dtype=bool)
     ids = np.arange(len(x))
     return near.sum(axis=1), (near * ids[None, :]).sum(axis=1)
@@ -37,6 +40,32 @@ def test_grid_equals_brute_force_including_edges(serial, stable):
     assert expected_count.mean() > 3  # the test has real neighbours to find
     np.testing.assert_array_equal(count, expected_count)
     np.testing.assert_array_equal(idsum, expected_idsum)
+
+
+@pytest.mark.parametrize("length", [0.3, 0.079])  # many cells, and the fewest allowed (3)
+def test_periodic_grid_finds_neighbours_across_the_seam(length):
+    rng = np.random.default_rng(11)
+    cell, n = 0.026, 900
+    x = rng.uniform((0.0, 0.0), (length, 0.2), size=(n, 2))
+    x[:150, 0] = rng.uniform(0, 1e-3, 150)  # crowd both sides of the seam
+    x[150:300, 0] = length - rng.uniform(1e-9, 1e-3, 150)
+    initial = InitialParticles(x, np.full(n, FLUID, np.int32), np.full(n, 1000.0), 0.0, 1.0, 1.0, 0.01, 0.01)
+    ps = Particles(initial, backend.real())
+    grid = Grid(ps, (0.0, 0.0), (length, 0.2), cell, period_x=length)
+    assert grid.cell_x >= cell
+    grid.sort()
+    count, idsum = np.zeros(n, np.int32), np.zeros(n, np.int32)
+    grid.count_neighbours(cell, count, idsum)
+    expected_count, expected_idsum = brute_force(x, cell, period_x=length)
+    assert (expected_count > brute_force(x, cell)[0]).sum() > 100  # pairs only the seam connects
+    np.testing.assert_array_equal(count, expected_count)
+    np.testing.assert_array_equal(idsum, expected_idsum)
+
+
+def test_periodic_grid_needs_three_cells():
+    initial = InitialParticles(np.zeros((1, 2)), np.full(1, FLUID, np.int32), np.full(1, 1000.0), 0, 1, 1, 0.01, 0.01)
+    with pytest.raises(ValueError, match="fewer than 3 cells"):
+        Grid(Particles(initial, backend.real()), (0.0, 0.0), (0.07, 0.2), 0.026, period_x=0.07)
 
 
 def test_sort_orders_by_cell_and_keeps_every_particle():

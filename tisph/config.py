@@ -150,6 +150,8 @@ PARAMS: tuple[Param, ...] = (
       doc="fluid above this density is excluded (RhopOutMax)"),
     P("domain", "excluded_max", float, 0.01, "", 0.0, 1.0,
       doc="fraction of fluid particles that may be excluded before the run stops"),
+    P("domain", "periodic_x", bool, False,
+      doc="x wraps around with period tank.length: no side walls (channel flows; needs motion.type = 'none')"),
     P("domain", "margin_top", float, 0.5, "", 0.0, None,
       doc="room above the tank for splashes, as a fraction of the tank height (open tanks)"),
 )
@@ -340,6 +342,13 @@ def check_consistency(s: Settings, where: str = "") -> None:
         if v["baffle.thickness"] < dp * (1 - 1e-9):
             raise ConfigError(f"{where}baffle.thickness = {v['baffle.thickness']:g}: thinner than a particle "
                               f"(resolution.dp = {dp:g})")
+    if v["domain.periodic_x"]:
+        if v["motion.type"] != "none":
+            raise ConfigError(f"{where}domain.periodic_x = true: needs motion.type = 'none' "
+                              f"(got {v['motion.type']!r})")
+        if L < 6 * s.h:
+            raise ConfigError(f"{where}domain.periodic_x = true: tank.length = {L:g} must be at least "
+                              f"3 cells of 2h = {2 * s.h:g}")
     if v["motion.type"] == "file" and not v["motion.file"]:
         raise ConfigError(f"{where}motion.file: required when motion.type = 'file'")
     check_memory(s, where)

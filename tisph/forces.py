@@ -145,10 +145,10 @@ class Interaction:
         xa, va = x[a], v[a]
         drho = 0.0
         ix, iz = ca % self.grid.ncx, ca // self.grid.ncx
-        for dz in ti.static(range(-1, 2)):
-            b0, b1 = self.grid.row_range(ix, iz + dz)
+        for dz, k in ti.static(ti.ndrange((-1, 2), self.grid.segments)):
+            b0, b1, shift = self.grid.row_segment(ix, iz + dz, k)
             for b in range(b0, b1):
-                r = xa - x[b]
+                r = self.grid.separation(xa, x[b], shift)
                 r2 = r.dot(r)
                 if r2 < support2 and kind[b] == FLUID:
                     f = kernels.grad_factor_q(models.kernel, ti.sqrt(r2) * inv_h, a_h2)
@@ -167,10 +167,10 @@ class Interaction:
         xa, va = x[a], v[a]
         grad = ti.Matrix.zero(self.real, 2, 2)
         ix, iz = ca % self.grid.ncx, ca // self.grid.ncx
-        for dz in ti.static(range(-1, 2)):
-            b0, b1 = self.grid.row_range(ix, iz + dz)
+        for dz, k in ti.static(ti.ndrange((-1, 2), self.grid.segments)):
+            b0, b1, shift = self.grid.row_segment(ix, iz + dz, k)
             for b in range(b0, b1):
-                r = xa - x[b]
+                r = self.grid.separation(xa, x[b], shift)
                 r2 = r.dot(r)
                 if r2 < support2:
                     f = kernels.grad_factor_q(models.kernel, ti.sqrt(r2) * inv_h, a_h2)
@@ -200,10 +200,10 @@ class Interaction:
             tau_a = self.tau[a] * inv_rho[a]
         drho, visc_dt = 0.0, 0.0
         ix, iz = ca % self.grid.ncx, ca // self.grid.ncx
-        for dz in ti.static(range(-1, 2)):
-            b0, b1 = self.grid.row_range(ix, iz + dz)
+        for dz, k in ti.static(ti.ndrange((-1, 2), self.grid.segments)):
+            b0, b1, shift = self.grid.row_segment(ix, iz + dz, k)
             for b in range(b0, b1):
-                r = xa - x[b]
+                r = self.grid.separation(xa, x[b], shift)
                 r2 = r.dot(r)
                 if r2 < support2:
                     f = kernels.grad_factor_q(models.kernel, ti.sqrt(r2) * inv_h, a_h2)

@@ -11,6 +11,11 @@ memory.  On CPU the order within a cell is kept (a stable sort: runs are
 bit-for-bit repeatable); on GPUs places within a cell are taken with atomics.
 Particles outside the box or excluded go to an extra last bin, `out`, that no
 neighbour loop visits.
+
+With a periodic x (channel flows) the cells tile [0, period) exactly, at least 2h
+wide, with no padding along x; the neighbour loops then visit the three cells of a
+row one at a time, each with the x shift of its periodic image (`row_segment`).
+Without it the loops compile exactly as before: one range per row, no shift.
 """
 
 import math
@@ -23,13 +28,25 @@ from .particles import EXCLUDED
 @ti.data_oriented
 class Grid:
     def __init__(self, ps, lo: tuple[float, float], hi: tuple[float, float], cell_size: float,
-                 stable: bool = True, serial: bool = False):
+                 stable: bool = True, serial: bool = False, period_x: float = 0.0):
+        """`period_x` > 0: x wraps around [0, period_x) (needs period_x >= 3 cell_size)."""
         self.ps = ps
         self.serial = serial  # run every loop on one thread (small cases on CPU)
-        self.cell_size = cell_size
-        self.ncx = int(math.ceil((hi[0] - lo[0]) / cell_size)) + 2
+        self.period_x = period_x
+        self.periodic = period_x > 0.0
+        self.segments = 3 if self.periodic else 1  # index ranges per row of the 3 x 3 block
+        self.cell_size = self.cell_z = cell_size
+        if self.periodic:
+            self.ncx = int(period_x // cell_size)
+            if self.ncx < 3:
+                raise ValueError(f"a periodic length of {period_x:g} m holds fewer than 3 cells of {cell_size:g} m")
+            self.cell_x = period_x / self.ncx
+            self.origin = (0.0, lo[1] - cell_size)
+        else:
+            self.ncx = int(math.ceil((hi[0] - lo[0]) / cell_size)) + 2
+            self.cell_x = cell_size
+            self.origin = (lo[0] - cell_size, lo[1] - cell_size)
         self.ncz = int(math.ceil((hi[1] - lo[1]) / cell_size)) + 2
-        self.origin = (lo[0] - cell_size, lo[1] - cell_size)
         self.n_cells = self.ncx * self.ncz
         self.out = self.n_cells  # the bin of particles that take no part
         self.stable = stable
@@ -43,12 +60,51 @@ class Grid:
     @ti.func
     def cell_xz(self, x):
         """Integer cell coordinates of a position."""
-        return (ti.floor((x[0] - self.origin[0]) / self.cell_size, ti.i32),
-                ti.floor((x[1] - self.origin[1]) / self.cell_size, ti.i32))
+        return (ti.floor((x[0] - self.origin[0]) / self.cell_x, ti.i32),
+                ti.floor((x[1] - self.origin[1]) / self.cell_z, ti.i32))
 
     @ti.func
     def inside(self, ix, iz) -> bool:
-        return 1 <= ix < self.ncx - 1 and 1 <= iz < self.ncz - 1
+        ok = 1 <= iz < self.ncz - 1
+        if ti.static(self.periodic):
+            ok = ok and 0 <= ix < self.ncx
+        else:
+            ok = ok and 1 <= ix < self.ncx - 1
+        return ok
+
+    @ti.func
+    def wrap(self, x):
+        """A position brought back into [0, period) along a periodic x; unchanged otherwise."""
+        if ti.static(self.periodic):
+            x[0] -= self.period_x * ti.floor(x[0] / self.period_x)
+        return x
+
+    @ti.func
+    def row_segment(self, ix, iz, k):
+        """Segment k < `segments` of row iz of the block around column ix: an index range
+        and the x shift that puts those particles' periodic image next to column ix."""
+        b0, b1, shift = 0, 0, 0.0
+        if ti.static(self.periodic):
+            jx = ix + k - 1
+            if jx < 0:
+                jx += self.ncx
+                shift = self.period_x
+            elif jx >= self.ncx:
+                jx -= self.ncx
+                shift = -self.period_x
+            c = iz * self.ncx + jx
+            b0, b1 = self.start[c], self.start[c + 1]
+        else:
+            b0, b1 = self.row_range(ix, iz)
+        return b0, b1, shift
+
+    @ti.func
+    def separation(self, xa, xb, shift):
+        """xa - xb for a neighbour found in a segment with that shift."""
+        r = xa - xb
+        if ti.static(self.periodic):
+            r[0] += shift
+        return r
 
     @ti.func
     def row_range(self, ix, iz):
@@ -114,10 +170,10 @@ class Grid:
                 ix, iz = ca % self.ncx, ca // self.ncx
                 xa = self.ps.state.x[a]
                 n, s = 0, 0
-                for dz in ti.static(range(-1, 2)):
-                    b0, b1 = self.row_range(ix, iz + dz)
+                for dz, k in ti.static(ti.ndrange((-1, 2), self.segments)):
+                    b0, b1, shift = self.row_segment(ix, iz + dz, k)
                     for b in range(b0, b1):
-                        r = xa - self.ps.state.x[b]
+                        r = self.separation(xa, self.ps.state.x[b], shift)
                         if b != a and r.dot(r) < r2max:
                             n += 1
                             s += self.ps.state.pid[b]

@@ -65,12 +65,18 @@ def _grid(xs: np.ndarray, zs: np.ndarray) -> np.ndarray:
     return np.column_stack([gx.ravel(), gz.ravel()])
 
 
-def tank_walls(n_x: int, n_z: int, dx: float, dz: float, layers: int, lid: bool) -> np.ndarray:
-    """Boundary particles of a tank n_x by n_z cells; bottom (and lid) rows span the corners."""
-    row_x = (np.arange(-layers, n_x + layers) + 0.5) * dx
+def tank_walls(n_x: int, n_z: int, dx: float, dz: float, layers: int, lid: bool,
+               periodic_x: bool = False) -> np.ndarray:
+    """Boundary particles of a tank n_x by n_z cells; bottom (and lid) rows span the corners.
+
+    With a periodic x there are no side walls and the rows span exactly [0, n_x dx).
+    """
+    row_x = (np.arange(0 if periodic_x else -layers, n_x + (0 if periodic_x else layers)) + 0.5) * dx
     side_z = (np.arange(n_z) + 0.5) * dz
     out_x, out_z = (np.arange(layers) + 0.5) * dx, (np.arange(layers) + 0.5) * dz
-    parts = [_grid(row_x, -out_z), _grid(-out_x, side_z), _grid(n_x * dx + out_x, side_z)]
+    parts = [_grid(row_x, -out_z)]
+    if not periodic_x:
+        parts += [_grid(-out_x, side_z), _grid(n_x * dx + out_x, side_z)]
     if lid:
         parts.append(_grid(row_x, n_z * dz + out_z))
     return np.concatenate(parts)
@@ -91,7 +97,7 @@ def build_particles(s: Settings) -> InitialParticles:
     n_rows = cells(v["fluid.depth"], s.dp)
     dx, dz = length / n_x, v["fluid.depth"] / n_rows
     n_z = cells(v["tank.height"], dz)
-    walls = tank_walls(n_x, n_z, dx, dz, v["boundary.layers"], v["tank.lid"])
+    walls = tank_walls(n_x, n_z, dx, dz, v["boundary.layers"], v["tank.lid"], v["domain.periodic_x"])
     i0 = int(math.floor(v["fluid.x_min"] / dx + 0.5))
     i1 = min(n_x, int(math.floor(s.fluid_x_max / dx + 0.5)))
     fluid = _grid((np.arange(i0, i1) + 0.5) * dx, (np.arange(n_rows) + 0.5) * dz)

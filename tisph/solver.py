@@ -44,8 +44,9 @@ class Solver:
         cpu, n = arch == "cpu", self.particles.n
         serial = cpu and n < SERIAL_BELOW if parallel is None else not parallel
         serial_sort = cpu and n < SERIAL_SORT_BELOW if parallel is None else not parallel
+        period = self.initial.length if settings["domain.periodic_x"] else 0.0
         self.grid = Grid(self.particles, *self._domain_box(), cell_size=2.0 * settings.h,
-                         stable=cpu, serial=serial_sort)
+                         stable=cpu, serial=serial_sort, period_x=period)
         self.models = Models.from_settings(settings)
         self.prm = RuntimeParams(real)
         self.set_runtime_params()
