@@ -72,9 +72,9 @@ class ProbeSet:
             ix, iz = self.grid.cell_xz(x)
             if self.grid.inside(ix, iz):
                 for dz, k in ti.static(ti.ndrange((-1, 2), self.grid.segments)):
-                    b0, b1, shift = self.grid.row_segment(ix, iz + dz, k)
+                    b0, b1, image = self.grid.row_segment(ix, iz + dz, k)
                     for b in range(b0, b1):
-                        r = self.grid.separation(x, self.ps.state.x[b], shift)
+                        r = self.grid.separation(x, self.ps.state.x[b], image)
                         r2 = r.dot(r)
                         if self.ps.state.kind[b] == FLUID and r2 < 4.0 * h * h:
                             wv = kernels.w(models.kernel, ti.sqrt(r2), h) * m / self.ps.state.rho[b]
