@@ -10,7 +10,7 @@ from .config import Settings
 from .forces import LAMINAR, Interaction, Models, RuntimeParams
 from .grid import Grid
 from .integrators import Integrator, Symplectic, Verlet
-from .motion import motion_from_settings
+from .motion import Motion, motion_from_settings
 from .particles import Particles
 from .probes import ProbeSet
 from .scene import build_particles
@@ -32,13 +32,14 @@ class Solver:
     """
 
     def __init__(self, settings: Settings, arch: str = "cpu", precision: str = "f64",
-                 parallel: bool | None = None):
-        """`parallel`: None picks by particle count (SERIAL_BELOW); True or False forces it (tests)."""
+                 parallel: bool | None = None, motion: Motion | None = None):
+        """`parallel`: None picks by particle count (SERIAL_BELOW); True or False forces it (tests).
+        `motion`: the tank motion, if not the settings' own (the live window's adjustable one)."""
         backend.init(arch, precision)
         real = backend.real()
         self.settings = settings
         self.arch, self.precision = arch, precision
-        self.motion = motion_from_settings(settings)
+        self.motion = motion or motion_from_settings(settings)
         self.initial = build_particles(settings)
         self.particles = Particles(self.initial, real, shift=self.motion.position(0.0))
         cpu, n = arch == "cpu", self.particles.n
@@ -52,9 +53,9 @@ class Solver:
         self.set_runtime_params()
         self.interaction = Interaction(self.particles, self.grid, self.prm, real, serial)
         self.interaction.allocate_for(self.models)
-        scheme = Verlet if settings["time.integrator"] == "verlet" else Symplectic
-        tank = (self.initial.length, self.initial.height, self.initial.dx, self.initial.dz, settings["tank.lid"])
-        self.integrator = scheme(self.particles, self.grid, self.prm, tank, serial)
+        self._serial = serial
+        self.integrator = self._make_integrator(settings["time.integrator"])
+        self._euler_next = False  # a Verlet step that must be Euler (after a switch to Verlet)
         self.probes = ProbeSet(self.particles, self.grid, self.prm, settings.probes, settings["tank.height"],
                                settings.dp, self.initial.still_level, real, serial)
         self.t = 0.0
@@ -108,6 +109,27 @@ class Solver:
         self.interaction.allocate_for(self.models)
         self._forces_fresh = False
 
+    def _make_integrator(self, name: str) -> Integrator:
+        scheme = Verlet if name == "verlet" else Symplectic
+        tank = (self.initial.length, self.initial.height, self.initial.dx, self.initial.dz,
+                self.settings["tank.lid"])
+        return scheme(self.particles, self.grid, self.prm, tank, self._serial)
+
+    def set_integrator(self, name: str) -> None:
+        """Switch between "symplectic" and "verlet" on a live solver.
+
+        Verlet keeps level n - 1 where Symplectic keeps level n, so its first step
+        after a switch is an Euler step.
+        """
+        from .config import PARAM_BY_KEY
+
+        name = PARAM_BY_KEY["time.integrator"].check(name, "")
+        if name != self.settings["time.integrator"]:
+            self.settings.values = {**self.settings.values, "time.integrator": name}
+            self.integrator = self._make_integrator(name)
+            self._euler_next = True
+            self._forces_fresh = False
+
     def set_number(self, name: str, value: float) -> None:
         """Change a runtime number (alpha, delta, ...) between steps; nothing recompiles."""
         self.prm.set(**{name: value})
@@ -142,7 +164,8 @@ class Solver:
         if math.isnan(dt):
             return self._fail("the time step is not finite (forces blew up)")
         if isinstance(self.integrator, Verlet):
-            euler = self.steps % self.settings["time.verlet_steps"] == 0
+            euler = self._euler_next or self.steps % self.settings["time.verlet_steps"] == 0
+            self._euler_next = False
             n_new = self.integrator.step(dt, motion.position(t + dt), motion.velocity(t + dt), int(euler))
         else:
             self.integrator.predictor(dt, motion.position(t + 0.5 * dt), motion.velocity(t + 0.5 * dt))

@@ -1,0 +1,171 @@
+"""The live sandbox's controller, driven by a scripted sequence of changes (no display)."""
+import math
+
+import numpy as np
+import pytest
+
+from tisph.config import ConfigError, settings_from_dict
+from tisph.integrators import Symplectic, Verlet
+from tisph.live.controller import Controller
+from tisph.live.motion import AdjustableSinusoid
+from tisph.motion import Sinusoid
+
+from conftest import SMALL_TANK, merge
+
+SLOSH = merge(SMALL_TANK, {"motion": {"type": "sinusoid", "amplitude": 0.01, "period": 0.5},
+                           "output": {"interval": 0.005}, "baffle": {"height": 0.1, "thickness": 0.02},
+                           "probes": [{"name": "eta", "type": "elevation", "x": 0.05},
+                                      {"name": "p", "type": "pressure", "x": 0.02, "z": 0.05}]})
+
+
+@pytest.fixture(scope="module")
+def live():
+    return Controller(settings_from_dict(SLOSH))
+
+
+def steps(c, n):
+    for _ in range(n):
+        assert c.single_step(), c.solver.reason
+
+
+def test_adjustable_sinusoid_is_the_thesis_motion_until_changed():
+    a, ref = AdjustableSinusoid(0.02, 1.3, 0.1), Sinusoid(0.02, 1.3)
+    for t in np.linspace(0, 3, 17):
+        assert a.position(t) == pytest.approx(ref.position(t), abs=1e-15)
+        assert a.velocity(t) == pytest.approx(ref.velocity(t), abs=1e-14)
+
+
+def test_adjustable_sinusoid_never_jumps():
+    m = AdjustableSinusoid(0.02, 1.3, 0.1)
+    for t, change in ((0.4, lambda t: m.set_period(t, 0.9)), (1.1, lambda t: m.set_amplitude(t, 0.05))):
+        before = m.position(t)
+        change(t)
+        assert m.position(t) == pytest.approx(before, abs=1e-15)
+        dt = 1e-7  # the velocity is the derivative of the position
+        assert (m.position(t + dt) - m.position(t)) / dt == pytest.approx(m.velocity(t + dt / 2), rel=1e-4)
+    assert m.amplitude(1.1 + 0.9) == pytest.approx(0.05)  # the ramp lasts one (new) period
+    assert m.period == pytest.approx(0.9)
+    with pytest.raises(ValueError, match="sized for"):
+        m.set_amplitude(2.0, 0.2)
+
+
+def test_every_switch_takes_effect_and_compiles_once(live):
+    c = live
+    c.reset()
+    flips = [("kernel", "cubic"), ("eos", "linear"), ("viscosity", "laminar"), ("turbulence", "sps"),
+             ("density_diffusion", "fourtakas"), ("integrator", "verlet")]
+    for switch, value in flips:
+        c.set_model(switch, value)
+        assert c.models()[switch] == value
+        steps(c, 5)
+    assert isinstance(c.solver.integrator, Verlet) and c.solver.models.turbulence != 0
+    assert c.solver.status == "ok"
+    for switch, value in reversed(flips):  # flipping back: every combination is already compiled
+        original = SLOSH.get("physics", {}).get(switch)
+        back = {"kernel": "wendland", "eos": "tait", "viscosity": "artificial", "turbulence": "none",
+                "density_diffusion": "molteni", "integrator": "symplectic"}[switch]
+        assert original in (None, back)
+        assert c.set_model(switch, back) is False
+        assert "compiling" not in c.message
+    assert isinstance(c.solver.integrator, Symplectic)
+    steps(c, 5)
+    assert c.solver.status == "ok"
+
+
+def test_a_first_flip_says_it_compiles(live):
+    c = live
+    assert c.set_model("kernel", "cubic") in (True, False)
+    fresh = Controller(settings_from_dict(SLOSH))
+    assert fresh.set_model("eos", "linear") is True and "compiling" in fresh.message
+    assert fresh.set_model("eos", "tait") is False
+    c.set_model("kernel", "wendland")
+
+
+def test_numbers_change_without_a_new_model_combination(live):
+    c = live
+    c.reset()
+    models = c.solver.models
+    c.set_number("alpha", 0.3)
+    assert c.solver.prm.get("alpha") == pytest.approx(0.3)
+    c.set_number("coefsound", 10.0)
+    assert c.solver.prm.get("c0") == pytest.approx(10.0 * math.sqrt(9.81 * 0.2))
+    c.solver.measure()
+    dt_a = c.solver.interaction.time_step(c.settings["time.cfl"])
+    c.set_number("cfl", 0.1)
+    steps(c, 1)
+    assert c.solver.dt == pytest.approx(dt_a * 0.1 / 0.2, rel=1e-6)  # forces of that state: same limits
+    assert c.solver.models is models  # nothing to compile
+    c.set_number("alpha", 0.02)
+    c.set_number("coefsound", 20.0)
+    c.set_number("cfl", 0.2)
+
+
+def test_amplitude_and_period_sliders_move_the_tank_smoothly(live):
+    c = live
+    c.reset()
+    steps(c, 30)
+    assert c.reference(c.series_t) is not None
+    x_before = c.solver.tank_x()
+    c.set_number("amplitude", 0.02)
+    c.set_number("period", 0.4)
+    assert c.solver.tank_x() == pytest.approx(x_before, abs=1e-15)
+    assert c.reference(c.series_t) is None  # the linear reference no longer applies
+    steps(c, 30)
+    assert c.solver.status == "ok"
+    with pytest.raises(ConfigError, match="amplitude"):
+        c.set_number("amplitude", 1.0)  # beyond what the grid was sized for
+    c.reset()  # back to the start: the tank ramps from the built amplitude to the new one
+    assert c.solver.t == 0.0 and c.solver.tank_x() == pytest.approx(0.01)
+    c.set_number("amplitude", 0.01)
+    c.set_number("period", 0.5)
+    c.reset()
+    assert c.reference([0.0, 0.1]) is not None
+
+
+def test_pause_single_step_and_reset(live):
+    c = live
+    c.reset()
+    start = c.solver.fluid_state()["x"].copy()
+    c.paused = False
+    c.toggle_pause()
+    assert c.advance(0.05) == 0 and c.solver.steps == 0
+    c.single_step()
+    assert c.solver.steps == 1
+    c.toggle_pause()
+    n = c.advance(0.2)
+    assert n >= 1 and c.solver.steps == 1 + n
+    st = c.stats()
+    assert st.particle_steps_per_s > 0 and st.sim_per_wall > 0 and st.particles == c.solver.n_particles
+    assert len(c.series_t) == len(c.series_eta) >= 1
+    c.reset()
+    assert c.solver.t == 0.0 and c.solver.steps == 0
+    np.testing.assert_array_equal(c.solver.fluid_state()["x"], start)
+
+
+def test_geometry_changes_rebuild_the_particles():
+    c = Controller(settings_from_dict(SLOSH))
+    c.set_model("viscosity", "laminar")
+    c.set_number("alpha", 0.05)
+    n = c.solver.n_particles
+    c.rebuild(dp=0.02)
+    assert c.solver.n_particles < n / 2 and "rebuilding" in c.message
+    assert c.models()["viscosity"] == "laminar" and c.numbers()["alpha"] == 0.05  # kept
+    c.rebuild(baffle=True)
+    assert (c.solver.snapshot_fields()["kind"] == 2).any()
+    c.rebuild(depth=0.15)
+    assert c.solver.initial.still_level == pytest.approx(0.15, abs=0.01)
+    steps(c, 3)
+
+
+@pytest.mark.parametrize("call, words", [
+    (lambda c: c.set_model("kernal", "cubic"), ["unknown switch", "kernel"]),
+    (lambda c: c.set_model("kernel", "gauss"), ["physics.kernel", "'cubic'"]),
+    (lambda c: c.set_number("alfa", 0.1), ["unknown number", "alpha"]),
+    (lambda c: c.set_number("alpha", -1.0), ["physics.alpha", "-1"]),
+    (lambda c: c.rebuild(width=1.0), ["not a geometry setting", "dp"]),
+])
+def test_bad_changes_are_refused_with_the_allowed_values(live, call, words):
+    with pytest.raises(ConfigError) as e:
+        call(live)
+    for w in words:
+        assert w in str(e.value)
