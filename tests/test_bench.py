@@ -1,0 +1,32 @@
+"""`tisph bench` on a tiny scene: every figure present and consistent (never the speed itself)."""
+import pytest
+
+from tisph.bench import PHASES, bench_one
+from tisph.cli import main
+
+from conftest import SCENES
+
+
+def test_bench_one_reports_throughput_phases_and_memory():
+    r = bench_one(str(SCENES / "still_tank.toml"), 0.05, 5)
+    assert r["particles"] > 200 and r["steps"] == 5 and r["dt_mean"] > 0
+    assert r["particle_steps_per_s"] == pytest.approx(r["particles"] / (r["step_ms"] / 1e3))
+    assert set(r["phases_ms_per_step"]) == set(PHASES) | {"probes", "output"}
+    assert all(v >= 0 for v in r["phases_ms_per_step"].values())
+    assert r["phases_ms_per_step"]["forces"] > 0 and r["phases_ms_per_step"]["neighbour_search"] > 0
+    assert sum(r["phase_share"].values()) == pytest.approx(1.0)
+    assert r["per_call_ms"]["output"] > 0 and r["phases_ms_per_step"]["output"] == 0  # no snapshots in the scene
+    assert r["peak_rss_bytes"] > 10 * 2 ** 20 and 100 < r["bytes_per_particle"] < 2000
+    assert r["compile_s"] >= 0 and r["models"]["physics.kernel"] == "wendland"
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--steps", "0"], "--steps 0"),
+    (["--set", "resolution.dp=0.01"], "--dp DP"),
+    (["--dp", "-1"], "resolution.dp"),
+    (["--arch", "tpu"], "--arch"),
+])
+def test_bench_bad_input(capsys, args, words):
+    assert main(["bench", str(SCENES / "still_tank.toml"), *args]) == 2
+    err = capsys.readouterr().err.strip()
+    assert words in err and "\n" not in err

@@ -1,0 +1,237 @@
+"""Throughput in particle-steps per second, compile time apart, and where a step goes.
+
+    tisph bench [SCENE] [--dp 0.008 0.004 0.002] [--steps 100] [--arch cpu|cuda] [--json FILE]
+
+For each dp, in a fresh child process (so that compile time and peak memory are
+that dp's own): build the scene, compile (`Solver.warm_up` takes one step and
+restores the state), take a few steps to leave the start, then
+
+1. time `--steps` plain steps: the throughput, all particles x steps / seconds;
+2. time `--steps` more with a device sync around each phase of the step
+   (neighbour search `grid.sort`, forces `interaction.evaluate`, integration:
+   the integrator's stages and exclusion checks, the time-step reduction); what is
+   left of a step is `other` (motion, Python);
+3. time the probes (`probes.measure`) and a snapshot write per call, and amortise
+   them over the steps between two probe rows and two snapshots of the scene.
+
+Figures are printed (and written with `--json`), never asserted: on a shared VM
+timings drift; compare ratios measured in one run.
+"""
+from __future__ import annotations
+
+import json
+import math
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from .config import ConfigError, load_settings
+
+DEFAULT_SCENE = Path(__file__).resolve().parent.parent / "scenes" / "sloshing_v1.toml"
+DEFAULT_DPS = (0.008, 0.004, 0.002)
+PHASES = ("neighbour_search", "forces", "integration", "time_step", "other")
+PER_CALL = ("probes", "output")
+SETTLE_STEPS = 10  # steps taken after compilation and before timing: the start is atypical
+
+
+class PhaseTimer:
+    """Wraps solver methods with a device sync on each side and sums their seconds by phase."""
+
+    def __init__(self, solver, sync):
+        self.sync = sync
+        self.seconds = {p: 0.0 for p in PHASES[:-1]}
+        integ = solver.integrator
+        self.targets = [(solver.grid, "sort", "neighbour_search"),
+                        (solver.interaction, "evaluate", "forces"),
+                        (solver.interaction, "time_step", "time_step")]
+        self.targets += [(integ, name, "integration") for name in
+                         ("predictor", "corrector", "step", "new_exclusions", "back_to_level_n")
+                         if hasattr(integ, name)]
+
+    def _wrap(self, fn, phase):
+        def timed(*args, **kwargs):
+            self.sync()
+            t0 = time.perf_counter()
+            out = fn(*args, **kwargs)
+            self.sync()
+            self.seconds[phase] += time.perf_counter() - t0
+            return out
+        return timed
+
+    def __enter__(self):
+        for obj, name, phase in self.targets:
+            setattr(obj, name, self._wrap(getattr(obj, name), phase))
+        return self
+
+    def __exit__(self, *exc):
+        for obj, name, _ in self.targets:
+            delattr(obj, name)  # the instance attribute goes; the method shows through again
+
+
+def _timed(fn, repeats: int, sync) -> float:
+    sync()
+    t0 = time.perf_counter()
+    for _ in range(repeats):
+        fn()
+    sync()
+    return (time.perf_counter() - t0) / repeats
+
+
+def _steps(solver, n: int, sync) -> tuple[float, int, float]:
+    """Take up to n steps; (seconds, steps taken, simulated time covered)."""
+    sync()
+    t0, sim0, steps0 = time.perf_counter(), solver.t, solver.steps
+    for _ in range(n):
+        if not solver.step():
+            break
+    sync()
+    return time.perf_counter() - t0, solver.steps - steps0, solver.t - sim0
+
+
+def bench_one(scene: str, dp: float, steps: int, arch: str = "cpu", precision: str = "f64",
+              overrides: dict | None = None) -> dict:
+    """Benchmark one scene at one dp in this process; returns the figures."""
+    import taichi as ti
+
+    from . import backend
+    from .snapshots import SnapshotWriter
+    from .solver import Solver
+
+    backend.init(arch, precision)
+    s = load_settings(scene, {**(overrides or {}), "resolution.dp": dp})
+    t0 = time.perf_counter()
+    solver = Solver(s, arch=arch, precision=precision)
+    setup_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    solver.warm_up()
+    compile_s = time.perf_counter() - t0
+    _steps(solver, SETTLE_STEPS, ti.sync)
+    step_s, taken, sim = _steps(solver, steps, ti.sync)
+    with PhaseTimer(solver, ti.sync) as timer:
+        split_s, split_taken, _ = _steps(solver, steps, ti.sync)
+    if solver.status != "ok" or taken == 0 or split_taken == 0:
+        raise ConfigError(f"dp = {dp:g}: the run went unstable while benchmarking: {solver.reason}")
+    per_step = {k: v / split_taken for k, v in timer.seconds.items()}
+    per_step["other"] = max(0.0, split_s / split_taken - sum(per_step.values()))
+
+    probes_s = _timed(lambda: solver.probes.measure(solver.models, solver.tank_x()), 10, ti.sync)
+    with tempfile.TemporaryDirectory() as tmp:
+        writer = SnapshotWriter(Path(tmp), {"dp": dp})
+        output_s = _timed(lambda: writer.write(solver.t, solver.steps, solver.tank_x(), solver.snapshot_fields()),
+                          2, ti.sync)
+        writer.close()
+    dt = sim / taken
+    probe_every = max(1.0, s["output.interval"] / dt)  # steps between two probe rows
+    snap_every = s["output.snapshot_interval"] / dt if s["output.snapshot_interval"] > 0 else math.inf
+    per_step["probes"] = probes_s / probe_every
+    per_step["output"] = output_s / snap_every if math.isfinite(snap_every) else 0.0
+    n = solver.n_particles
+    return {
+        "scene": s["scene.name"], "scene_file": str(scene), "arch": arch, "precision": precision, "dp": dp,
+        "particles": n, "particles_fluid": solver.particles.n_fluid, "steps": taken, "dt_mean": dt,
+        "setup_s": setup_s, "compile_s": compile_s, "step_ms": 1e3 * step_s / taken,
+        "particle_steps_per_s": n * taken / step_s,
+        "phases_ms_per_step": {k: 1e3 * v for k, v in per_step.items()},
+        "phase_share": {k: v / sum(per_step.values()) for k, v in per_step.items()},
+        "per_call_ms": {"probes": 1e3 * probes_s, "output": 1e3 * output_s},
+        "peak_rss_bytes": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024,  # Linux: KiB
+        "bytes_per_particle": solver.bytes_per_particle(),
+        "models": {k: s[k] for k in s.values if k.startswith("physics.") and isinstance(s[k], str)}
+        | {"time.integrator": s["time.integrator"]},
+    }
+
+
+def _child(argv: list[str]) -> int:
+    """`python -m tisph.bench CHILD-JSON`: one dp, the figures as JSON on the last line of stdout."""
+    job = json.loads(argv[0])
+    try:
+        result = bench_one(**job)
+    except ConfigError as e:
+        result = {"error": str(e)}
+    print("\n" + json.dumps(result))
+    return 0
+
+
+def bench_in_child(job: dict) -> dict:
+    p = subprocess.run([sys.executable, "-m", "tisph.bench", json.dumps(job)], stdout=subprocess.PIPE,
+                       stdin=subprocess.DEVNULL, text=True)
+    lines = [ln for ln in p.stdout.splitlines() if ln.startswith("{")]
+    if p.returncode != 0 or not lines:
+        raise RuntimeError(f"tisph bench: the benchmark of dp = {job['dp']:g} failed (exit {p.returncode})")
+    result = json.loads(lines[-1])
+    if "error" in result:
+        raise ConfigError(result["error"])
+    return result
+
+
+# -- the command -----------------------------------------------------------------------
+def add_arguments(p, dps=None, steps: int = 100) -> None:
+    p.add_argument("scene", nargs="?", help=f"scene file (default: {DEFAULT_SCENE.name}, the thesis' variation 1)")
+    p.add_argument("--dp", type=float, nargs="+", default=list(dps) if dps else None,
+                   help="particle spacings, m (default: 0.008 0.004 0.002 for variation 1, else the scene's)")
+    p.add_argument("--steps", type=int, default=steps, help=f"timed steps per dp (default {steps})")
+    p.add_argument("--arch", default="cpu", help="cpu (default) or cuda")
+    p.add_argument("--precision", default="f64", help="f64 (default) or f32")
+    p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                   help="override a scene key (repeatable)")
+    p.add_argument("--json", metavar="FILE", help="also write every figure to this JSON file")
+
+
+def command(args) -> int:
+    from . import backend
+    from .config import parse_override
+
+    if args.steps < 1:
+        raise ConfigError(f"--steps {args.steps}: must be an integer >= 1")
+    backend_check(args.arch, args.precision)
+    if args.scene is None and not DEFAULT_SCENE.exists():
+        raise ConfigError("bench: give a scene file (the default scenes/sloshing_v1.toml is not installed here)")
+    scene = str(Path(args.scene).resolve() if args.scene and Path(args.scene).exists() else args.scene
+                or DEFAULT_SCENE)
+    overrides = dict(parse_override(item) for item in args.set)
+    if "resolution.dp" in overrides:
+        raise ConfigError("--set resolution.dp: use --dp DP [DP ...]")
+    settings = load_settings(scene, overrides)  # a bad scene or --set fails here, once
+    dps = args.dp or (list(DEFAULT_DPS) if args.scene is None else [settings.dp])
+    for dp in dps:
+        load_settings(scene, {**overrides, "resolution.dp": dp})
+    if args.arch == "cuda" and not backend.cuda_available():
+        raise ConfigError("--arch cuda: CUDA is not available on this machine; --arch cpu works")
+    print(f"tisph bench: {settings['scene.name']} ({scene}), {args.arch}, {args.precision}, "
+          f"{args.steps} steps after compilation")
+    results = []
+    for dp in dps:
+        print(f"bench: dp = {dp:g} ...", file=sys.stderr, flush=True)
+        job = {"scene": scene, "dp": dp, "steps": args.steps, "arch": args.arch, "precision": args.precision,
+               "overrides": overrides}
+        r = bench_in_child(job)
+        results.append(r)
+        print(format_result(r), flush=True)
+    if args.json:
+        Path(args.json).write_text(json.dumps({"results": results}, indent=2) + "\n")
+    return 0
+
+
+def backend_check(arch: str, precision: str) -> None:
+    from .backend import ARCHS, PRECISIONS
+
+    if arch not in ARCHS:
+        raise ConfigError(f"--arch {arch!r}: must be one of {', '.join(ARCHS)}")
+    if precision not in PRECISIONS:
+        raise ConfigError(f"--precision {precision!r}: must be one of {', '.join(PRECISIONS)}")
+
+
+def format_result(r: dict) -> str:
+    share = "  ".join(f"{k.replace('neighbour_search', 'search')} {100 * v:.0f}%" for k, v in r["phase_share"].items())
+    return (f"dp={r['dp']:g}: {r['particles']} particles, {r['particle_steps_per_s'] / 1e6:.2f} M particle-steps/s "
+            f"({r['step_ms']:.2f} ms/step, dt {r['dt_mean']:.2e} s), setup {r['setup_s']:.1f} s, "
+            f"compile {r['compile_s']:.1f} s, peak {r['peak_rss_bytes'] / 2 ** 20:.0f} MiB, "
+            f"{r['bytes_per_particle']:.0f} B/particle\n    split of a step: {share}  "
+            f"(probes {r['per_call_ms']['probes']:.2f} ms a call, a snapshot {r['per_call_ms']['output']:.0f} ms)")
+
+
+if __name__ == "__main__":
+    sys.exit(_child(sys.argv[1:]))
