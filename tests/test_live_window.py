@@ -1,0 +1,60 @@
+"""The real live window under Xvfb with software Vulkan: a few frames, a few switches, a screenshot."""
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+
+from tisph.render.detect import vulkan_status
+
+SCRIPT = textwrap.dedent("""
+    import sys, time
+    from pathlib import Path
+    from tisph import backend
+    backend.init("cpu", "f64")
+    from tisph.config import settings_from_dict
+    sys.path.insert(0, sys.argv[2])
+    from test_live import SLOSH
+    from tisph.live.controller import Controller
+    from tisph.live.window import LiveWindow
+    c = Controller(settings_from_dict(SLOSH))
+    w = LiveWindow(c)
+    times = []
+    for k in range(30):
+        if k == 3: c.set_model("kernel", "cubic")
+        if k == 6: c.colour = "vorticity"
+        if k == 9: c.set_number("alpha", 0.1)
+        if k == 12: c.colour = "pressure"
+        t0 = time.perf_counter()
+        w.frame()
+        if k == 29: w.save(Path(sys.argv[1]))
+        w.window.show()
+        times.append(time.perf_counter() - t0)
+    print("ok", c.solver.status, c.solver.steps, c.models()["kernel"], 1.0 / (sum(times[15:]) / 15))
+""")
+
+
+@pytest.mark.skipif(shutil.which("xvfb-run") is None, reason="xvfb-run (Debian's xvfb) is not installed")
+def test_live_window_runs_switches_and_saves_a_screenshot(tmp_path):
+    ok, why = vulkan_status("cpu")
+    if not ok:
+        pytest.skip(f"no working Vulkan for GGUI: {why}")
+    shot = tmp_path / "live.png"
+    tests = os.path.dirname(__file__)
+    done = subprocess.run(["xvfb-run", "-a", "-s", "-screen 0 1400x900x24", sys.executable, "-c", SCRIPT,
+                           str(shot), tests], capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr[-2000:]
+    last = done.stdout.strip().splitlines()[-1].split()
+    assert last[:2] == ["ok", "ok"] and int(last[2]) > 0 and last[3] == "cubic"
+    print(f"live window: {float(last[4]):.1f} frames/s after compilation")
+    import imageio.v3 as iio
+
+    image = iio.imread(shot)
+    assert image.shape[:2] == (760, 1280)
+    tank = image[: int(0.7 * 760), : int(0.7 * 1280), :3].astype(int)
+    assert (tank.std(axis=(0, 1)) > 10).all()  # particles drawn, not a blank canvas
+    panel = image[:, int(0.72 * 1280):, :3]
+    assert panel.mean() < 128  # the dark widget panels are there
