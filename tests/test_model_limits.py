@@ -1,0 +1,89 @@
+"""Models where they should work: EOS agreement at small density variations, and density diffusion
+(zero on a uniform field, from dense to light, conservative, quieter pressure at rest)."""
+import numpy as np
+import pytest
+
+from tisph.scene import FLUID
+from tisph.solver import Solver
+
+PROBES = [{"name": "eta", "type": "elevation", "x": 0.02}, {"name": "p", "type": "pressure", "x": 0.01, "z": 0.05}]
+MOTION = {"type": "sinusoid", "amplitude": 0.01, "period": 0.5}
+
+
+def series(settings, t_end):
+    solver = Solver(settings)
+    rows, next_t = [], 0.0
+    while solver.t < t_end:
+        if solver.t >= next_t:
+            rows.append(solver.measure())
+            next_t += 0.01
+        assert solver.step(), solver.reason
+    return solver, np.array(rows)
+
+
+def test_linear_and_tait_eos_agree_while_density_varies_little(small_settings):
+    """|rho/rho0 - 1| stays below 0.5% here, where Tait's curvature (gamma - 1)/2 (rho/rho0 - 1)
+    changes the pressure by under 2%: the wave and the wall pressure must agree to that."""
+    tait_solver, tait = series(small_settings(motion=MOTION, probes=PROBES), 0.4)
+    lin_solver, lin = series(small_settings(motion=MOTION, probes=PROBES, physics={"eos": "linear"}), 0.4)
+    rho = tait_solver.fluid_state()["rho"]
+    assert np.abs(rho / 1000.0 - 1).max() < 0.005
+    n = min(len(tait), len(lin))
+    response = np.abs(tait[:n, 0] - tait[0, 0]).max()
+    assert response > 0.005
+    assert np.sqrt(np.mean((tait[:n, 0] - lin[:n, 0]) ** 2)) < 0.02 * response
+    p_scale = np.abs(tait[:n, 1]).max()
+    assert np.sqrt(np.mean((tait[:n, 1] - lin[:n, 1]) ** 2)) < 0.02 * p_scale
+    assert not np.array_equal(tait[:n], lin[:n])  # two different equations of state really ran
+
+
+def diffusion_rate(small_settings, rho_of, model="molteni"):
+    """The density rate that diffusion alone adds, for fluid densities rho_of(x, rho)."""
+    rates = {}
+    for name in ("none", model):
+        solver = Solver(small_settings(physics={"density_diffusion": name}))
+        d = solver.particles.state.to_numpy()
+        fluid = d["kind"] == FLUID
+        d["rho"][fluid] = rho_of(d["x"][fluid], d["rho"][fluid])
+        solver.particles.restore(d)
+        solver.measure()  # sorts the particles: read the rates back in id order
+        order = np.argsort(solver.particles.state.pid.to_numpy())
+        rates[name] = solver.particles.drho.to_numpy()[order]
+    return rates[model] - rates["none"], d, fluid  # d: as loaded, in id order
+
+
+def test_diffusion_is_zero_on_a_uniform_density_field(small_settings):
+    extra, _, fluid = diffusion_rate(small_settings, lambda x, rho: np.full(len(x), 1003.0))
+    np.testing.assert_allclose(extra[fluid], 0.0, atol=1e-10)
+
+
+def test_diffusion_moves_density_from_dense_to_light_and_conserves_mass(small_settings):
+    def bump(x, rho):
+        out = np.full(len(x), 1000.0)
+        out[np.argmin(np.hypot(x[:, 0] - 0.15, x[:, 1] - 0.1))] = 1005.0  # one dense particle mid-tank
+        return out
+    extra, d, fluid = diffusion_rate(small_settings, bump)
+    dense = np.flatnonzero(fluid)[np.argmax(d["rho"][fluid])]
+    assert extra[dense] < 0  # the dense particle loses density ...
+    near = fluid & (np.hypot(*(d["x"] - d["x"][dense]).T) < 0.02) & (np.arange(len(fluid)) != dense)
+    assert near.sum() >= 8 and np.all(extra[near] > 0)  # ... its neighbours gain it
+    volume = 1.0 / d["rho"]  # per unit mass: sum_a (m / rho_a) D_a is exactly antisymmetric
+    assert abs(np.sum(volume[fluid] * extra[fluid])) < 1e-12 * np.sum(volume[fluid] * np.abs(extra[fluid]))
+
+
+def test_diffusion_lowers_pressure_noise_in_still_water(small_settings):
+    """Spread of p about the hydrostatic line over the fluid after 0.3 s at rest."""
+    spread = {}
+    for name in ("none", "molteni"):
+        solver = Solver(small_settings(physics={"density_diffusion": name}))
+        while solver.t < 0.3:
+            assert solver.step(), solver.reason
+        solver.measure()
+        d = solver.particles.state.to_numpy()
+        fluid = d["kind"] == FLUID
+        z = d["x"][fluid, 1]
+        p = solver.particles.p.to_numpy()[fluid]
+        deep = z < 0.15  # away from the free surface, where the kernel is cut
+        fit = np.polyfit(z[deep], p[deep], 1)
+        spread[name] = np.std(p[deep] - np.polyval(fit, z[deep]))
+    assert spread["molteni"] < 0.7 * spread["none"], spread
