@@ -57,7 +57,7 @@ SCENE_CASES = {
     "amplitude negative": (edit("amplitude = 0.01", "amplitude = -0.01"), ["motion.amplitude", "-0.01"]),
     "periodic with motion": (BASE + "\n[domain]\nperiodic_x = true\n", ["domain.periodic_x", "motion.type"]),
     "periodic too short": (edit('type = "sinusoid"', 'type = "none"').replace("length = 0.4", "length = 0.1")
-                           + "\n[domain]\nperiodic_x = true\n", ["domain.periodic_x", "tank.length", "3 cells"]),
+                           + "\n[domain]\nperiodic_x = true\n", ["domain.periodic_x", "tank.length", "4 cells"]),
     "unknown turbulence": (BASE + '\n[physics]\nturbulence = "les"\n', ["physics.turbulence", "'sps'"]),
     "period zero": (edit("period = 0.5", "period = 0.0"), ["motion.period", "(0, inf)"]),
     "period negative": (edit("period = 0.5", "period = -1.0"), ["motion.period", "-1"]),

@@ -46,7 +46,7 @@ def test_start_up_poiseuille_profile_and_its_convergence():
     assert coarse / fine > 1.6  # first order in dp
     assert np.abs(fluid["v"][:, 1]).max() < 1e-3 * np.abs(fluid["v"][:, 0]).max()  # parallel flow
     x = fluid["x"][:, 0]  # positions stay wrapped into [0, L)
-    assert x.min() >= 0.0 and x.max() < 0.05
+    assert x.min() >= 0.0 and x.max() < 0.06
 
 
 def test_poiseuille_solution_satisfies_its_own_limits():

@@ -61,16 +61,19 @@ def reference_rates(x, v, rho, kind, s, mass):
     return acc, drho
 
 
-@pytest.mark.parametrize("parallel", [False, True])
+@pytest.mark.parametrize("parallel, symmetric", [(False, True), (True, True), (False, False), (True, False)],
+                         ids=["symmetric-serial", "symmetric-parallel", "gather-serial", "gather-parallel"])
 @pytest.mark.parametrize("extra", [
     {},
     {"physics": {"visco_bound_factor": 0.5, "alpha": 0.1}},
     {"physics": {"viscosity": "laminar", "nu": 1e-3, "visco_bound_factor": 0.5, "density_diffusion": "fourtakas"}},
     {"physics": {"density_diffusion": "none"}},
 ], ids=["thesis", "wall-viscosity", "laminar-fourtakas", "no-diffusion"])
-def test_force_pass_matches_the_plain_transcription(small_settings, extra, parallel):
+def test_force_pass_matches_the_plain_transcription(small_settings, extra, parallel, symmetric):
+    """Both pair passes (symmetric on CPU, gather on GPUs), each in its one-thread and
+    multi-thread compilation."""
     s = small_settings(motion={"type": "sinusoid", "amplitude": 0.02, "period": 0.3}, **extra)
-    solver = Solver(s, parallel=parallel)  # both the one-thread and the multi-thread compilations
+    solver = Solver(s, parallel=parallel, symmetric=symmetric)
     for _ in range(300):  # a disordered, moving state
         solver.step()
     solver.measure()  # sort and evaluate at the current state
@@ -128,11 +131,12 @@ def reference_turbulence_acc(x, v, rho, kind, s, mass):
     return acc
 
 
+@pytest.mark.parametrize("symmetric", [True, False], ids=["symmetric", "gather"])
 @pytest.mark.parametrize("model", ["sps", "mixing_length"])
-def test_turbulence_term_matches_the_plain_transcription(small_settings, model):
+def test_turbulence_term_matches_the_plain_transcription(small_settings, model, symmetric):
     s = small_settings(motion={"type": "sinusoid", "amplitude": 0.02, "period": 0.3},
                        physics={"viscosity": "laminar", "nu": 1e-4, "turbulence": model, "cs": 0.6})
-    solver = Solver(s)
+    solver = Solver(s, symmetric=symmetric)
     for _ in range(300):
         solver.step()
     solver.measure()
@@ -148,3 +152,29 @@ def test_turbulence_term_matches_the_plain_transcription(small_settings, model):
     got = (with_model - without)[order]
     assert np.abs(ref).max() > 1e-3 * np.abs(with_model).max()  # the term is not negligible here
     np.testing.assert_allclose(got, ref, rtol=1e-7, atol=1e-8 * np.abs(ref).max())
+
+
+@pytest.mark.parametrize("scene", ["sloshing", "periodic-channel"])
+def test_symmetric_and_gather_passes_give_the_same_run(small_settings, scene):
+    """The CPU's symmetric pass only reorders the sums of the gather pass (used on GPUs):
+    after 150 steps the probes and every particle agree to round-off."""
+    from tisph.config import load_settings
+
+    from conftest import SCENES
+
+    if scene == "sloshing":
+        s = lambda: small_settings(motion={"type": "sinusoid", "amplitude": 0.02, "period": 0.3},
+                                   probes=[{"name": "eta", "type": "elevation", "x": 0.05},
+                                           {"name": "p", "type": "pressure", "x": 0.02, "z": 0.05}])
+    else:
+        s = lambda: load_settings(SCENES / "poiseuille.toml", {"physics.density_diffusion": "molteni"})
+    runs = []
+    for symmetric in (True, False):
+        solver = Solver(s(), symmetric=symmetric)
+        for _ in range(150):
+            assert solver.step()
+        runs.append((solver.measure(), solver.fluid_state()))
+    (probes_s, fluid_s), (probes_g, fluid_g) = runs
+    np.testing.assert_allclose(probes_s, probes_g, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(fluid_s["x"], fluid_g["x"], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(fluid_s["v"], fluid_g["v"], rtol=0, atol=1e-10 * np.abs(fluid_g["v"]).max())

@@ -42,7 +42,7 @@ def test_grid_equals_brute_force_including_edges(serial, stable):
     np.testing.assert_array_equal(idsum, expected_idsum)
 
 
-@pytest.mark.parametrize("length", [0.3, 0.079])  # many cells, and the fewest allowed (3)
+@pytest.mark.parametrize("length", [0.3, 0.13])  # many cells, and the fewest allowed (4 of 0.0325 m)
 def test_periodic_grid_finds_neighbours_across_the_seam(length):
     rng = np.random.default_rng(11)
     cell, n = 0.026, 900
@@ -62,10 +62,10 @@ def test_periodic_grid_finds_neighbours_across_the_seam(length):
     np.testing.assert_array_equal(idsum, expected_idsum)
 
 
-def test_periodic_grid_needs_three_cells():
+def test_periodic_grid_needs_four_cells():
     initial = InitialParticles(np.zeros((1, 2)), np.full(1, FLUID, np.int32), np.full(1, 1000.0), 0, 1, 1, 0.01, 0.01)
-    with pytest.raises(ValueError, match="fewer than 3 cells"):
-        Grid(Particles(initial, backend.real()), (0.0, 0.0), (0.07, 0.2), 0.026, period_x=0.07)
+    with pytest.raises(ValueError, match="fewer than 4 cells"):
+        Grid(Particles(initial, backend.real()), (0.0, 0.0), (0.1, 0.2), 0.026, period_x=0.1)
 
 
 def test_sort_orders_by_cell_and_keeps_every_particle():

@@ -346,9 +346,9 @@ def check_consistency(s: Settings, where: str = "") -> None:
         if v["motion.type"] != "none":
             raise ConfigError(f"{where}domain.periodic_x = true: needs motion.type = 'none' "
                               f"(got {v['motion.type']!r})")
-        if L < 6 * s.h:
+        if L < 8 * s.h:
             raise ConfigError(f"{where}domain.periodic_x = true: tank.length = {L:g} must be at least "
-                              f"3 cells of 2h = {2 * s.h:g}")
+                              f"4 cells of 2h = {2 * s.h:g}")
     if v["motion.type"] == "file" and not v["motion.file"]:
         raise ConfigError(f"{where}motion.file: required when motion.type = 'file'")
     check_memory(s, where)

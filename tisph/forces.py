@@ -83,15 +83,34 @@ class RuntimeParams:
 
 @ti.data_oriented
 class Interaction:
-    """Holds the reductions of one evaluation; `evaluate` is the fused pass."""
+    """Holds the reductions of one evaluation; `evaluate` is the fused pass.
 
-    def __init__(self, ps, grid, prm: RuntimeParams, real, serial: bool = False):
+    Two ways through the pairs, with the same pair physics (`_pair`):
+    - gather (GPUs): every particle sums over all its neighbours, one thread each;
+    - symmetric (CPU, `symmetric=True`): each pair is evaluated once and written to both
+      particles.  Cell columns are processed in two phases (even columns, then odd), one
+      task per column; a particle of column ix meets the later particles of its own cell,
+      the cell above, and the three cells of column ix + 1, so a task writes only columns
+      ix and ix + 1 and no two tasks of a phase touch the same particle: no atomics.
+      This halves the pair work (measured 1.9x on the force pass at dp = 0.008).
+    """
+
+    def __init__(self, ps, grid, prm: RuntimeParams, real, serial: bool = False, symmetric: bool = False):
         self.ps, self.grid, self.prm = ps, grid, prm
         self.serial = serial
+        self.symmetric = symmetric
         self.real = real
         self.acc_max = ti.field(real, ())
         self.dt_cv_min = ti.field(real, ())
         self.tau = None  # T = tau / rho (xx, xz, zz) per particle, allocated with a turbulence model
+        # symmetric pass: max |mu_ab| per particle, and the columns of each phase
+        self.visc_dt = ti.field(real, ps.n) if symmetric else None
+        if grid.periodic:
+            assert grid.ncx % 2 == 0, "the symmetric pass needs an even number of periodic columns"
+            self.first_column, last = 0, grid.ncx - 1
+        else:
+            self.first_column, last = 1, grid.ncx - 2
+        self.columns = tuple((last - self.first_column - phase) // 2 + 1 for phase in range(2))
 
     def allocate_for(self, models: Models) -> None:
         """Allocate what `models` needs beyond the base fields (once; never freed)."""
@@ -99,10 +118,10 @@ class Interaction:
             self.tau = ti.Vector.field(3, self.real, self.ps.n)
 
     def bytes(self) -> int:
-        """Memory of the model fields in use (the turbulence stress)."""
+        """Memory of the fields beyond the particles': the turbulence stress, the symmetric pass' buffer."""
         from .particles import field_bytes
 
-        return field_bytes(self.tau) if self.tau is not None else 0
+        return sum(field_bytes(f) for f in (self.tau, self.visc_dt) if f is not None)
 
     @ti.kernel
     def evaluate(self, models: ti.template()):
@@ -115,6 +134,10 @@ class Interaction:
             rho = ps.state.rho[i]
             ps.p[i], ps.c[i] = eos.pressure_and_sound(models.eos, models.gamma_is_7, rho, rho0, c0, gamma)
             ps.inv_rho[i] = 1.0 / rho
+            if ti.static(self.symmetric):
+                ps.acc[i] = ti.Vector([0.0, 0.0])
+                ps.drho[i] = 0.0
+                self.visc_dt[i] = 0.0
         if ti.static(models.turbulence != turbulence.NO_TURBULENCE):
             ti.loop_config(serialize=self.serial)
             for a in range(ps.n):
@@ -122,18 +145,143 @@ class Interaction:
                 if ps.cell[a] != self.grid.out and ps.state.kind[a] == FLUID:
                     tau = self._stress(models, a, ps.cell[a])
                 self.tau[a] = tau
-        ti.loop_config(serialize=self.serial)
-        for a in range(ps.n):
-            ca, kind_a = ps.cell[a], ps.state.kind[a]
-            acc = ti.Vector([0.0, 0.0])
-            drho = 0.0
-            if ca != self.grid.out and kind_a == FLUID:
-                acc, drho = self._fluid_sums(models, a, ca)
-            elif ca != self.grid.out and kind_a != EXCLUDED:
-                drho = self._boundary_sum(models, a, ca)
-            ps.acc[a] = acc
-            ps.drho[a] = drho
+        if ti.static(self.symmetric):
+            for phase in ti.static(range(2)):
+                ti.loop_config(serialize=self.serial)
+                for column in range(self.columns[phase]):
+                    self._column(models, self.first_column + phase + 2 * column)
+            ti.loop_config(serialize=self.serial)
+            for a in range(ps.n):
+                if ps.cell[a] != self.grid.out and ps.state.kind[a] == FLUID:
+                    ps.acc[a] = self._finish(ps.acc[a], self.visc_dt[a], ps.c[a])
+        else:
+            ti.loop_config(serialize=self.serial)
+            for a in range(ps.n):
+                ca, kind_a = ps.cell[a], ps.state.kind[a]
+                acc = ti.Vector([0.0, 0.0])
+                drho = 0.0
+                if ca != self.grid.out and kind_a == FLUID:
+                    acc, drho = self._fluid_sums(models, a, ca)
+                elif ca != self.grid.out and kind_a != EXCLUDED:
+                    drho = self._boundary_sum(models, a, ca)
+                ps.acc[a] = acc
+                ps.drho[a] = drho
 
+    @ti.func
+    def _finish(self, acc, visc_dt, c_a):
+        """Body forces, and the fluid particle's share of the time-step reductions."""
+        prm = self.prm
+        acc += ti.Vector([prm.g_x[None], -prm.g[None]])
+        ti.atomic_max(self.acc_max[None], acc.norm())
+        ti.atomic_min(self.dt_cv_min[None], prm.h[None] / (c_a + visc_dt))
+        return acc
+
+    @ti.func
+    def _constants(self, models: ti.template()):
+        """The numbers every pair needs, read once per particle: the pair loops store to fields,
+        so the compiler would otherwise reload them (and redo the divisions) for every pair."""
+        prm = self.prm
+        h = prm.h[None]
+        inv_h = 1.0 / h
+        return ti.Vector([h, prm.m[None], prm.eta2[None], inv_h,
+                          kernels.normalisation(models.kernel, h) * inv_h * inv_h, 4.0 * h * h,
+                          prm.alpha[None], prm.alpha_bound[None], prm.nu[None], prm.delta[None] * h])
+
+    @ti.func
+    def _pair(self, models: ti.template(), consts, b, r, r2, fluid_a, fluid_b, va, rho_a, p_a, c_a, inv_rho_a, tau_a):
+        """The terms of the pair (a, b), r = x_a - x_b inside the support, a or b fluid.
+
+        Returns the momentum term on a (b gets its opposite: every part is antisymmetric),
+        the continuity term m v_ab . grad W_ab (the same for both), the diffusion fluxes
+        c_a, c_b such that a gets -c_a / rho_b and b gets -c_b / rho_a, and |mu_ab|.
+        `consts` holds the numbers of `_constants`.
+        """
+        ps, prm = self.ps, self.prm
+        h, m, eta2, inv_h, a_h2 = consts[0], consts[1], consts[2], consts[3], consts[4]
+        f = kernels.grad_factor_q(models.kernel, ti.sqrt(r2) * inv_h, a_h2)
+        dv = va - ps.state.v[b]
+        dvr = dv.dot(r)
+        inv_r2 = 1.0 / (r2 + eta2)
+        mu = h * dvr * inv_r2
+        cont = m * dvr * f
+        rho_b, inv_rho_b = ps.state.rho[b], ps.inv_rho[b]
+        cbar = 0.5 * (c_a + ps.c[b])
+        both = fluid_a and fluid_b
+        wall_factor = 1.0 if both else consts[7]
+        pi_ab = 0.0
+        if ti.static(models.viscosity == ARTIFICIAL):
+            if dvr < 0.0:
+                pi_ab = -2.0 * consts[6] * wall_factor * cbar * mu / (rho_a + rho_b)
+        mom = -(m * (p_a + ps.p[b]) * inv_rho_a * inv_rho_b + m * pi_ab) * f * r
+        if ti.static(models.viscosity == LAMINAR):
+            mom += 4.0 * m * consts[8] * wall_factor * r2 * f * inv_r2 / (rho_a + rho_b) * dv
+        if ti.static(models.turbulence != turbulence.NO_TURBULENCE):  # walls carry T = 0
+            mom += m * f * turbulence.dot(tau_a + self.tau[b] * inv_rho_b, r)
+        flux_a, flux_b = 0.0, 0.0
+        if ti.static(models.density_diffusion != NO_DIFFUSION):
+            if both:  # psi_ab . grad W_ab = -2 (rho_b - rho_a) r^2 F / (r^2 + eta^2)
+                drho_ba = rho_b - rho_a
+                drho_ab = -drho_ba
+                if ti.static(models.density_diffusion == FOURTAKAS):
+                    rho0_g, c0, gamma = prm.rho0[None] * prm.g[None], prm.c0[None], prm.gamma[None]
+                    drho_ba -= self._hydrostatic_difference(models, r[1], rho0_g, c0, gamma)
+                    drho_ab -= self._hydrostatic_difference(models, -r[1], rho0_g, c0, gamma)
+                scale = consts[9] * cbar * m * 2.0 * r2 * f * inv_r2
+                flux_a, flux_b = scale * drho_ba, scale * drho_ab
+        return mom, cont, flux_a, flux_b, ti.abs(mu)
+
+    # -- the symmetric pass (CPU) -----------------------------------------------
+    @ti.func
+    def _column(self, models: ti.template(), ix):
+        ps, grid = self.ps, self.grid
+        ncx = grid.ncx
+        consts = self._constants(models)
+        jx, shift = ix + 1, 0.0  # the column to the right, and its periodic image shift
+        if ti.static(grid.periodic):
+            if jx == ncx:
+                jx, shift = 0, -grid.period_x
+        for iz in range(1, grid.ncz - 1):
+            c = iz * ncx + ix
+            for a in range(grid.start[c], grid.start[c + 1]):
+                pa = ti.Vector([ps.state.rho[a], ps.p[a], ps.c[a], ps.inv_rho[a]])
+                tau_a = ti.Vector([0.0, 0.0, 0.0])
+                if ti.static(models.turbulence != turbulence.NO_TURBULENCE):
+                    tau_a = self.tau[a] * pa[3]
+                fluid_a = ps.state.kind[a] == FLUID
+                xa, va = ps.state.x[a], ps.state.v[a]
+                # (summing a's terms in registers instead measured slower: 1.4x against 1.5-1.8x)
+                self._pairs_of(models, consts, a, xa, va, pa, fluid_a, tau_a, a + 1, grid.start[c + 1], 0.0)
+                above = c + ncx
+                self._pairs_of(models, consts, a, xa, va, pa, fluid_a, tau_a, grid.start[above],
+                               grid.start[above + 1], 0.0)
+                for dz in ti.static(range(-1, 2)):
+                    right = (iz + dz) * ncx + jx
+                    self._pairs_of(models, consts, a, xa, va, pa, fluid_a, tau_a, grid.start[right],
+                                   grid.start[right + 1], shift)
+
+    @ti.func
+    def _pairs_of(self, models: ti.template(), consts, a, xa, va, pa, fluid_a, tau_a, b0, b1, shift):
+        """Particle a (rho, p, c, 1/rho in `pa`) with particles b0..b1 - 1, each pair written to both."""
+        ps = self.ps
+        support2 = consts[5]
+        for b in range(b0, b1):
+            r = self.grid.separation(xa, ps.state.x[b], shift)
+            r2 = r.dot(r)
+            if r2 < support2:
+                fluid_b = ps.state.kind[b] == FLUID
+                if fluid_a or fluid_b:
+                    mom, cont, flux_a, flux_b, abs_mu = self._pair(models, consts, b, r, r2, fluid_a, fluid_b, va,
+                                                                   pa[0], pa[1], pa[2], pa[3], tau_a)
+                    ps.drho[a] = ps.drho[a] + cont - flux_a * ps.inv_rho[b]  # plain writes: no atomics
+                    ps.drho[b] = ps.drho[b] + cont - flux_b * pa[3]
+                    if fluid_a:
+                        ps.acc[a] = ps.acc[a] + mom
+                        self.visc_dt[a] = ti.max(self.visc_dt[a], abs_mu)
+                    if fluid_b:
+                        ps.acc[b] = ps.acc[b] - mom
+                        self.visc_dt[b] = ti.max(self.visc_dt[b], abs_mu)
+
+    # -- the gather pass (GPUs) -----------------------------------------------
     @ti.func
     def _boundary_sum(self, models: ti.template(), a, ca):
         """DBC: a boundary particle's density rate, from its fluid neighbours only."""
@@ -179,64 +327,33 @@ class Interaction:
 
     @ti.func
     def _fluid_sums(self, models: ti.template(), a, ca):
-        """A fluid particle's acceleration and density rate: every term of the module docstring.
+        """A fluid particle's acceleration and density rate over all its neighbours.
 
-        The self-pair (r = 0) adds exactly zero to every sum, so it needs no test.
+        The self-pair (r = 0) is skipped: it adds nothing, but F(0) / (0 + eta^2) terms need not be formed.
         """
-        x, v, rho, kind = ti.static(self.ps.state.x, self.ps.state.v, self.ps.state.rho, self.ps.state.kind)
-        p, c, inv_rho = ti.static(self.ps.p, self.ps.c, self.ps.inv_rho)
-        prm = self.prm
-        h, m, eta2 = prm.h[None], prm.m[None], prm.eta2[None]
-        alpha, alpha_bound, nu, delta_h = prm.alpha[None], prm.alpha_bound[None], prm.nu[None], prm.delta[None] * h
-        rho0_g, c0, gamma = prm.rho0[None] * prm.g[None], prm.c0[None], prm.gamma[None]
-        inv_h = 1.0 / h
-        a_h2 = kernels.normalisation(models.kernel, h) * inv_h * inv_h
-        support2 = 4.0 * h * h
-        xa, va, rho_a, p_a, c_a = x[a], v[a], rho[a], p[a], c[a]
-        m_inv_rho_a = m * inv_rho[a]
-        acc = ti.Vector([0.0, 0.0])
+        ps = self.ps
+        consts = self._constants(models)
+        support2 = consts[5]
+        xa, va, rho_a, p_a, c_a = ps.state.x[a], ps.state.v[a], ps.state.rho[a], ps.p[a], ps.c[a]
+        inv_rho_a = ps.inv_rho[a]
         tau_a = ti.Vector([0.0, 0.0, 0.0])
         if ti.static(models.turbulence != turbulence.NO_TURBULENCE):
-            tau_a = self.tau[a] * inv_rho[a]
+            tau_a = self.tau[a] * inv_rho_a
+        acc = ti.Vector([0.0, 0.0])
         drho, visc_dt = 0.0, 0.0
         ix, iz = ca % self.grid.ncx, ca // self.grid.ncx
         for dz, k in ti.static(ti.ndrange((-1, 2), self.grid.segments)):
             b0, b1, shift = self.grid.row_segment(ix, iz + dz, k)
             for b in range(b0, b1):
-                r = self.grid.separation(xa, x[b], shift)
+                r = self.grid.separation(xa, ps.state.x[b], shift)
                 r2 = r.dot(r)
-                if r2 < support2:
-                    f = kernels.grad_factor_q(models.kernel, ti.sqrt(r2) * inv_h, a_h2)
-                    dvr = (va - v[b]).dot(r)
-                    inv_r2 = 1.0 / (r2 + eta2)
-                    mu = h * dvr * inv_r2
-                    visc_dt = ti.max(visc_dt, ti.abs(mu))
-                    drho += m * dvr * f
-                    cbar = 0.5 * (c_a + c[b])
-                    fluid_b = kind[b] == FLUID
-                    wall_factor = 1.0 if fluid_b else alpha_bound
-                    pi_ab = 0.0
-                    if ti.static(models.viscosity == ARTIFICIAL):
-                        if dvr < 0.0:
-                            pi_ab = -2.0 * alpha * wall_factor * cbar * mu / (rho_a + rho[b])
-                    else:
-                        acc += 4.0 * m * nu * wall_factor * r2 * f * inv_r2 / (rho_a + rho[b]) * (va - v[b])
-                    acc -= (m_inv_rho_a * (p_a + p[b]) * inv_rho[b] + m * pi_ab) * f * r
-                    if ti.static(models.turbulence != turbulence.NO_TURBULENCE):
-                        tau_ab = tau_a
-                        if fluid_b:
-                            tau_ab += self.tau[b] * inv_rho[b]
-                        acc += m * f * turbulence.dot(tau_ab, r)
-                    if ti.static(models.density_diffusion != NO_DIFFUSION):
-                        if fluid_b:  # psi_ab . grad W_ab = -2 (rho_b - rho_a) r^2 F / (r^2 + eta^2)
-                            drho_ba = rho[b] - rho_a
-                            if ti.static(models.density_diffusion == FOURTAKAS):
-                                drho_ba -= self._hydrostatic_difference(models, r[1], rho0_g, c0, gamma)
-                            drho -= delta_h * cbar * m * inv_rho[b] * 2.0 * drho_ba * r2 * f * inv_r2
-        acc += ti.Vector([prm.g_x[None], -prm.g[None]])
-        ti.atomic_max(self.acc_max[None], acc.norm())
-        ti.atomic_min(self.dt_cv_min[None], h / (c_a + visc_dt))
-        return acc, drho
+                if r2 < support2 and b != a:
+                    mom, cont, flux_a, _, abs_mu = self._pair(models, consts, b, r, r2, True, ps.state.kind[b] == FLUID,
+                                                              va, rho_a, p_a, c_a, inv_rho_a, tau_a)
+                    acc += mom
+                    drho += cont - flux_a * ps.inv_rho[b]
+                    visc_dt = ti.max(visc_dt, abs_mu)
+        return self._finish(acc, visc_dt, c_a), drho
 
     @ti.func
     def _hydrostatic_difference(self, models: ti.template(), z_ab, rho0_g, c0, gamma):

@@ -12,8 +12,8 @@ bit-for-bit repeatable); on GPUs places within a cell are taken with atomics.
 Particles outside the box or excluded go to an extra last bin, `out`, that no
 neighbour loop visits.
 
-With a periodic x (channel flows) the cells tile [0, period) exactly, at least 2h
-wide, with no padding along x; the neighbour loops then visit the three cells of a
+With a periodic x (channel flows) the cells tile [0, period) exactly, an even
+number of them at least 2h wide, with no padding along x; the neighbour loops then visit the three cells of a
 row one at a time, each with the x shift of its periodic image (`row_segment`).
 Without it the loops compile exactly as before: one range per row, no shift.
 """
@@ -29,7 +29,8 @@ from .particles import EXCLUDED
 class Grid:
     def __init__(self, ps, lo: tuple[float, float], hi: tuple[float, float], cell_size: float,
                  stable: bool = True, serial: bool = False, period_x: float = 0.0):
-        """`period_x` > 0: x wraps around [0, period_x) (needs period_x >= 3 cell_size)."""
+        """`period_x` > 0: x wraps around [0, period_x) in an even number of columns, at least 4
+        (the symmetric pass' two phases of columns need the even count)."""
         self.ps = ps
         self.serial = serial  # run every loop on one thread (small cases on CPU)
         self.period_x = period_x
@@ -37,9 +38,9 @@ class Grid:
         self.segments = 3 if self.periodic else 1  # index ranges per row of the 3 x 3 block
         self.cell_size = self.cell_z = cell_size
         if self.periodic:
-            self.ncx = int(period_x // cell_size)
-            if self.ncx < 3:
-                raise ValueError(f"a periodic length of {period_x:g} m holds fewer than 3 cells of {cell_size:g} m")
+            self.ncx = 2 * int(period_x // (2 * cell_size))
+            if self.ncx < 4:
+                raise ValueError(f"a periodic length of {period_x:g} m holds fewer than 4 cells of {cell_size:g} m")
             self.cell_x = period_x / self.ncx
             self.origin = (0.0, lo[1] - cell_size)
         else:

@@ -32,9 +32,10 @@ class Solver:
     """
 
     def __init__(self, settings: Settings, arch: str = "cpu", precision: str = "f64",
-                 parallel: bool | None = None, motion: Motion | None = None):
+                 parallel: bool | None = None, motion: Motion | None = None, symmetric: bool | None = None):
         """`parallel`: None picks by particle count (SERIAL_BELOW); True or False forces it (tests).
-        `motion`: the tank motion, if not the settings' own (the live window's adjustable one)."""
+        `motion`: the tank motion, if not the settings' own (the live window's adjustable one).
+        `symmetric`: the pair pass; None picks the symmetric one on CPU and gather on GPUs."""
         backend.init(arch, precision)
         real = backend.real()
         self.settings = settings
@@ -51,7 +52,8 @@ class Solver:
         self.models = Models.from_settings(settings)
         self.prm = RuntimeParams(real)
         self.set_runtime_params()
-        self.interaction = Interaction(self.particles, self.grid, self.prm, real, serial)
+        symmetric = cpu if symmetric is None else symmetric
+        self.interaction = Interaction(self.particles, self.grid, self.prm, real, serial, symmetric)
         self.interaction.allocate_for(self.models)
         self._serial = serial
         self.integrator = self._make_integrator(settings["time.integrator"])
