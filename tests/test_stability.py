@@ -39,3 +39,14 @@ def test_the_same_column_is_stable_with_the_thesis_settings(small_settings):
     """The negative control: nothing above fails because of the column itself."""
     solver = run_until(Solver(small_settings(fluid=COLUMN)), 0.5)
     assert solver.status == "ok" and solver.t >= 0.5
+
+
+def test_density_error_measures_the_compressibility_a_sound_speed_allows(small_settings):
+    """max |rho/rho0 - 1| grows as c0 falls (like 1/coefsound^2) and matches the particles' densities."""
+    errors = {}
+    for coefsound in (20.0, 6.0):
+        solver = run_until(Solver(small_settings(fluid=COLUMN, physics={"coefsound": coefsound})), 0.15)
+        rho = solver.fluid_state()["rho"]
+        assert solver.density_error() == pytest.approx(np.abs(rho / 1000.0 - 1).max(), rel=1e-12)
+        errors[coefsound] = solver.density_error()
+    assert errors[6.0] > 4 * errors[20.0]

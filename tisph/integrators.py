@@ -95,6 +95,16 @@ class Integrator:
             if kind != FLUID and kind != EXCLUDED:
                 self._move_boundary(i, shift, tank_v)
 
+    @ti.kernel
+    def density_error(self) -> float:
+        """max |rho / rho0 - 1| over the fluid: weak compressibility wants it near 1%."""
+        worst = 0.0
+        rho0 = self.prm.rho0[None]
+        for i in range(self.ps.n):
+            if self.ps.state.kind[i] == FLUID:
+                ti.atomic_max(worst, ti.abs(self.ps.state.rho[i] / rho0 - 1.0))
+        return worst
+
     def new_exclusions(self) -> list[int]:
         return [int(n) for n in self.excluded.to_numpy()]
 

@@ -230,6 +230,10 @@ class Solver:
     def n_particles(self) -> int:
         return self.particles.n
 
+    def density_error(self) -> float:
+        """max |rho / rho0 - 1| of the fluid now (the compressibility the sound speed allows)."""
+        return float(self.integrator.density_error())
+
     def active_fluid(self) -> int:
         return self.particles.n_fluid - sum(self.excluded)
 
