@@ -72,18 +72,31 @@ def test_diffusion_moves_density_from_dense_to_light_and_conserves_mass(small_se
 
 
 def test_diffusion_lowers_pressure_noise_in_still_water(small_settings):
-    """Spread of p about the hydrostatic line over the fluid after 0.3 s at rest."""
-    spread = {}
-    for name in ("none", "molteni"):
-        solver = Solver(small_settings(physics={"density_diffusion": name}))
-        while solver.t < 0.3:
+    """Still water after the start: the pressure's fluctuation in time at two probes, and the
+    particles' spread about the hydrostatic line at the end.
+
+    Measured (0.3 m tank, dp = 0.01, 0.1-0.4 s): the probes fluctuate by 27.7 and 21.4 Pa with no
+    diffusion, 23.9 and 18.4 with Molteni's, 23.3 and 18.0 with Fourtakas'. The spread about the
+    hydrostatic line at 0.4 s is 8.5 Pa with none, 4.5 with Fourtakas, and 21 with Molteni: Molteni's term
+    diffuses the hydrostatic density gradient itself (Fourtakas et al. 2019), its known fault.
+    """
+    probes = [{"name": "p", "type": "pressure", "x": 0.15, "z": 0.05},
+              {"name": "p2", "type": "pressure", "x": 0.05, "z": 0.1}]
+    wobble, spread = {}, {}
+    for name in ("none", "molteni", "fourtakas"):
+        solver = Solver(small_settings(physics={"density_diffusion": name}, probes=probes))
+        rows = []
+        while solver.t < 0.4:
             assert solver.step(), solver.reason
-        solver.measure()
-        d = solver.particles.state.to_numpy()
+            if solver.t > 0.1 and solver.steps % 5 == 0:
+                rows.append(solver.measure())
+        wobble[name] = np.std(np.array(rows), axis=0)
+        d = solver.particles.state.to_numpy()  # measure() left the state sorted and p evaluated
         fluid = d["kind"] == FLUID
-        z = d["x"][fluid, 1]
-        p = solver.particles.p.to_numpy()[fluid]
+        z, p = d["x"][fluid, 1], solver.particles.p.to_numpy()[fluid]
         deep = z < 0.15  # away from the free surface, where the kernel is cut
-        fit = np.polyfit(z[deep], p[deep], 1)
-        spread[name] = np.std(p[deep] - np.polyval(fit, z[deep]))
-    assert spread["molteni"] < 0.7 * spread["none"], spread
+        spread[name] = np.std(p[deep] - np.polyval(np.polyfit(z[deep], p[deep], 1), z[deep]))
+    for name in ("molteni", "fourtakas"):
+        assert np.all(wobble[name] < 0.92 * wobble["none"]), wobble
+    assert spread["fourtakas"] < 0.7 * spread["none"], spread
+    assert spread["molteni"] > spread["none"], spread  # the hydrostatic bias Fourtakas removes
