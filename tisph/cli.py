@@ -38,6 +38,9 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="override any scene key, e.g. --set physics.alpha=0.05 (repeatable)")
     r.add_argument("--force", action="store_true", help="overwrite an output directory that holds a run")
+    from .render.commands import add_run_options
+
+    add_run_options(r)  # --render, --fps, --color-max, --renderer
     sub.add_parser("keys", help="list every scene key with its default, unit and allowed values")
     i = sub.add_parser("inspect", help="print what a snapshot file (snapshots.h5) holds")
     i.add_argument("file")
@@ -104,8 +107,10 @@ def _resumed_run(args):
 
 def cmd_run(args) -> int:
     from . import backend
+    from .render.commands import check_run_options, recorder_for
     from .runner import Run
 
+    check_run_options(args)
     args.arch_given = args.arch is not None
     args.arch = args.arch or "cpu"
     if args.resume:
@@ -115,6 +120,7 @@ def cmd_run(args) -> int:
 
             PARAM_BY_KEY["time.t_end"].check(args.t_end, "--t-end: ")
         backend.init(run.arch, run.precision)
+        run.frames = recorder_for(args, run.out_dir, run.arch)
     else:
         if not args.scene or not args.out:
             raise ConfigError("run: give a scene file and --out DIR (or --resume DIR)")
@@ -125,10 +131,13 @@ def cmd_run(args) -> int:
         from .motion import motion_from_settings
 
         motion_from_settings(settings)  # a bad motion file is an input error: find it before writing
-        run = Run(settings, out, arch=args.arch, precision=args.precision)
+        run = Run(settings, out, arch=args.arch, precision=args.precision, frames=recorder_for(args, out, args.arch))
     summary = run.execute()
     keys = ("status", "steps", "t_end", "wall_s", "compile_s", "particle_steps_per_s")
-    print(json.dumps({k: summary[k] for k in keys}))
+    shown = {k: summary[k] for k in keys}
+    if "render" in summary:
+        shown.update(frames=summary["render"]["frames"], movie=summary["render"]["movie"])
+    print(json.dumps(shown))
     if run.signal_received is not None:
         print(f"tisph: interrupted at t = {summary['t_end']:.6g} s; a checkpoint is in {run.out_dir}; "
               f"continue with: tisph run --resume {run.out_dir}", file=sys.stderr)
@@ -141,8 +150,15 @@ def cmd_run(args) -> int:
 
 def main(argv=None) -> int:
     try:
-        args = _parser().parse_args(argv)
-        return {"run": cmd_run, "keys": cmd_keys, "inspect": cmd_inspect}[args.command](args)
+        from .batch_cli import register
+
+        parser = _parser()
+        batch = register(parser)  # tisph bench, tisph sweep
+        from .render.commands import register as register_pictures
+
+        pictures = register_pictures(parser)  # tisph compare, tisph doctor
+        args = parser.parse_args(argv)
+        return {"run": cmd_run, "keys": cmd_keys, "inspect": cmd_inspect, **batch, **pictures}[args.command](args)
     except ConfigError as e:
         print(f"tisph: error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT

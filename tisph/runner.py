@@ -6,7 +6,10 @@ Files in the run directory (docs/outputs.md describes them):
 - snapshots.h5 + snapshots.xdmf: particle snapshots every `output.snapshot_interval`;
 - checkpoint.h5: the state to resume from (every `output.checkpoint_interval`, and
   when the run stops);
-- summary.json: written last, to a temporary name and renamed.
+- summary.json: written last, to a temporary name and renamed;
+- frames/ and movie.mp4 when a frame recorder is given (`tisph run --render`,
+  `tisph.render.video`); the runner only calls it, so runs without one never
+  import the renderer.
 
 Ctrl-C or SIGTERM finishes the current step, writes a checkpoint and the summary
 (`status = "interrupted"`) and the command exits non-zero.
@@ -102,19 +105,22 @@ class Run:
     """One run directory: a fresh run, or one resumed from its checkpoint."""
 
     def __init__(self, settings: Settings, out_dir: Path, arch: str = "cpu", precision: str = "f64",
-                 progress_stream=sys.stderr, resume_state: tuple | None = None):
+                 progress_stream=sys.stderr, resume_state: tuple | None = None, frames=None):
+        """`frames`: an object with `due(t)`, `capture(solver)`, `start_fresh()`, `continue_from(t)`
+        and `finish() -> dict` (tisph.render.video.FrameRecorder), or None."""
         self.settings, self.out_dir, self.arch, self.precision = settings, out_dir, arch, precision
+        self.frames = frames
         self.progress_stream = progress_stream
         self.resume_state = resume_state
         self.signal_received = None
 
     @classmethod
     def resume(cls, out_dir: Path, t_end: float | None = None, arch: str | None = None,
-               progress_stream=sys.stderr) -> "Run":
+               progress_stream=sys.stderr, frames=None) -> "Run":
         solver_state, run_state, blob = load_checkpoint(out_dir / CHECKPOINT)
         settings = settings_from_blob(blob, t_end)
         return cls(settings, out_dir, arch or run_state["arch"], run_state["precision"], progress_stream,
-                   (solver_state, run_state))
+                   (solver_state, run_state), frames)
 
     # -- the loop -----------------------------------------------------------
     def execute(self) -> dict:
@@ -133,6 +139,9 @@ class Run:
         book = self._start_books()
         if self.resume_state:
             solver.load_state(self.resume_state[0])
+        frames = self.frames
+        if frames is not None:
+            frames.continue_from(solver.t) if self.resume_state else frames.start_fresh()
         t_end = s["time.t_end"]
         progress = Progress(t_end, self.progress_stream)
         csv = self._open_csv()
@@ -141,6 +150,8 @@ class Run:
             with _StopSignals() as stop:
                 if not self.resume_state:
                     self._output(csv, snaps, book, snapshot=snaps is not None)
+                if frames is not None and frames.due(solver.t):
+                    frames.capture(solver)
                 t_loop = time.perf_counter()
                 out_s = 0.0
                 while solver.t < t_end - EPS * t_end and stop.received is None:
@@ -153,6 +164,8 @@ class Run:
                     if book["checkpoint_every"] > 0 and solver.t >= book["next_checkpoint"] - EPS:
                         self._checkpoint(book)
                         book["next_checkpoint"] = _next_multiple(solver.t, book["checkpoint_every"])
+                    if frames is not None and frames.due(solver.t):
+                        frames.capture(solver)
                     out_s += time.perf_counter() - o0
                     progress.update(solver.t, solver.steps)
                 book["wall_s"] += time.perf_counter() - t_loop - out_s
@@ -167,6 +180,8 @@ class Run:
             progress.update(solver.t, solver.steps, force=True)
             progress.close()
         summary = self._summary(book, status, setup_s, compile_s)
+        if frames is not None:
+            summary["render"] = frames.finish()
         write_atomic(self.out_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
         return summary
 
@@ -240,8 +255,8 @@ class Run:
             "tank_length": solver.initial.length, "tank_height": solver.initial.height,
             "resumed": self.resume_state is not None,
             "models": {k.split(".", 1)[1]: s[k] for k in
-                       ("physics.kernel", "physics.eos", "physics.viscosity", "physics.density_diffusion",
-                        "time.integrator")},
+                       ("physics.kernel", "physics.eos", "physics.viscosity", "physics.turbulence",
+                        "physics.density_diffusion", "time.integrator")},
             "settings": s.values,
         }
 

@@ -99,6 +99,31 @@ def read_snapshots(path: Path) -> dict:
         raise SnapshotError(f"{path}: cannot read as HDF5 ({e.__class__.__name__}: {e})") from None
 
 
+def read_snapshot_near(path: Path, t: float) -> tuple[dict, dict, dict[str, np.ndarray]]:
+    """(file attrs, snapshot attrs, arrays) of the snapshot whose time is nearest `t`; reads only that one.
+
+    Raises SnapshotError where the file is not ours, holds no snapshot, or `t` lies more than
+    half a snapshot interval outside the times it holds.
+    """
+    try:
+        with h5py.File(path, "r") as f:
+            if "snapshots" not in f or "version" not in f.attrs:
+                raise SnapshotError(f"{path}: not a tisph snapshot file (no /snapshots group or version)")
+            names = sorted(f["snapshots"])
+            if not names:
+                raise SnapshotError(f"{path}: holds no snapshot")
+            times = np.array([f["snapshots"][n].attrs["t"] for n in names], dtype=np.float64)
+            i = int(np.argmin(np.abs(times - t)))
+            half = 0.5 * float(np.median(np.diff(times))) if len(times) > 1 else 0.0
+            if not times[0] - half - 1e-9 <= t <= times[-1] + half + 1e-9:
+                raise SnapshotError(f"{path}: snapshots cover t = {times[0]:.4g} .. {times[-1]:.4g} s; "
+                                    f"t = {t:g} s is outside")
+            g = f["snapshots"][names[i]]
+            return dict(f.attrs), dict(g.attrs), {k: g[k][()] for k in g}
+    except (OSError, KeyError) as e:
+        raise SnapshotError(f"{path}: cannot read as HDF5 ({e.__class__.__name__}: {e})") from None
+
+
 def _hdf_item(n: int, dims: str, ntype: str, prec: int, ref: str) -> str:
     return (f'<DataItem Dimensions="{n}{dims}" NumberType="{ntype}" Precision="{prec}" Format="HDF">'
             f"{ref}</DataItem>")
