@@ -58,3 +58,52 @@ def test_live_window_runs_switches_and_saves_a_screenshot(tmp_path):
     assert (tank.std(axis=(0, 1)) > 10).all()  # particles drawn, not a blank canvas
     panel = image[:, int(0.72 * 1280):, :3]
     assert panel.mean() < 128  # the dark widget panels are there
+
+
+def test_live_command_without_a_display_says_so_in_one_line(tmp_path, capsys, monkeypatch):
+    from tisph.cli import main
+
+    from conftest import SCENES
+
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    ok, _ = vulkan_status("cpu")
+    code = main(["live", str(SCENES / "still_tank.toml"), "--dp", "0.05"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1
+    assert ("no display" in err[0]) if ok else ("Vulkan" in err[0])
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--fps", "0"], ["--fps"]),
+    (["--frames", "0"], ["--frames"]),
+    (["--screenshot", "x.png"], ["--screenshot", "--frames"]),
+    (["--set", "physics.kernel=gauss"], ["physics.kernel", "'cubic'"]),
+])
+def test_live_command_bad_options(argv, words, capsys):
+    from tisph.cli import main
+
+    from conftest import SCENES
+
+    code = main(["live", str(SCENES / "still_tank.toml"), *argv])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1
+    for w in words:
+        assert w in err[0]
+
+
+@pytest.mark.skipif(shutil.which("xvfb-run") is None, reason="xvfb-run (Debian's xvfb) is not installed")
+def test_live_command_opens_the_window_and_saves_the_last_frame(tmp_path):
+    ok, why = vulkan_status("cpu")
+    if not ok:
+        pytest.skip(f"no working Vulkan for GGUI: {why}")
+    from conftest import SCENES
+
+    shot = tmp_path / "last.png"
+    done = subprocess.run(["xvfb-run", "-a", "-s", "-screen 0 1400x900x24", sys.executable, "-m", "tisph", "live",
+                           str(SCENES / "sloshing_v1.toml"), "--dp", "0.05", "--frames", "8", "--screenshot",
+                           str(shot)], capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr[-2000:]
+    import imageio.v3 as iio
+
+    assert iio.imread(shot).shape[:2] == (760, 1280)

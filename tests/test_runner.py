@@ -40,6 +40,21 @@ def test_a_failing_run_is_reported_unstable_with_cause_step_and_time(small_setti
     assert json.loads((tmp_path / "summary.json").read_text())["status"] == "unstable"
 
 
+def test_a_stable_run_with_too_low_a_sound_speed_is_warned_about(small_settings, tmp_path):
+    """docs/stability.md: a low coefsound lets the density vary by tens of % without any
+    particle leaving [700, 1300]; the summary says so instead of passing it as fine."""
+    column = {"depth": 0.2, "x_min": 0.0, "x_max": 0.15}
+    low = run(small_settings(fluid=column, physics={"coefsound": 3.0}, time={"t_end": 0.12},
+                             probes=[{"name": "p", "type": "pressure", "x": 0.05, "z": 0.05}]),
+              tmp_path / "low", progress_stream=io.StringIO())
+    fine = run(small_settings(fluid=column, time={"t_end": 0.12},
+                              probes=[{"name": "p", "type": "pressure", "x": 0.05, "z": 0.05}]),
+               tmp_path / "fine", progress_stream=io.StringIO())
+    assert low["status"] == "ok" and low["max_density_error"] > 0.03
+    assert len(low["warnings"]) == 1 and "physics.coefsound" in low["warnings"][0]
+    assert fine["max_density_error"] < 0.01 and fine["warnings"] == []
+
+
 def test_motion_file_reproduces_the_sinusoid(small_settings, tmp_path):
     motion = Sinusoid(0.01, 0.4)
     t = np.linspace(0.0, 0.2, 2001)

@@ -142,6 +142,8 @@ def cmd_run(args) -> int:
         print(f"tisph: interrupted at t = {summary['t_end']:.6g} s; a checkpoint is in {run.out_dir}; "
               f"continue with: tisph run --resume {run.out_dir}", file=sys.stderr)
         return 128 + int(run.signal_received)
+    for warning in summary.get("warnings", []):
+        print(f"tisph: warning: {warning}", file=sys.stderr)
     if summary["status"] != "ok":
         print(f"tisph: run {summary['status']}: {summary['reason']}", file=sys.stderr)
         return EXIT_UNSTABLE
@@ -157,8 +159,12 @@ def main(argv=None) -> int:
         from .render.commands import register as register_pictures
 
         pictures = register_pictures(parser)  # tisph compare, tisph doctor
+        from .live.command import register as register_live
+
+        live = register_live(parser)  # tisph live
         args = parser.parse_args(argv)
-        return {"run": cmd_run, "keys": cmd_keys, "inspect": cmd_inspect, **batch, **pictures}[args.command](args)
+        commands = {"run": cmd_run, "keys": cmd_keys, "inspect": cmd_inspect, **batch, **pictures, **live}
+        return commands[args.command](args)
     except ConfigError as e:
         print(f"tisph: error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -226,6 +226,7 @@ class Run:
         csv.write(",".join(f"{v:.9g}" for v in values) + "\n")
         csv.flush()
         book["rows"] += 1
+        book["max_density_error"] = max(book.get("max_density_error", 0.0), solver.density_error())
         book["next_output"] = _next_multiple(solver.t, self.settings["output.interval"])
         if snapshot:
             snaps.write(solver.t, solver.steps, solver.tank_x(), solver.snapshot_fields())
@@ -251,6 +252,8 @@ class Run:
             "setup_s": setup_s, "compile_s": compile_s, "wall_s": wall_s, "output_s": book["output_s"],
             "particle_steps_per_s": solver.n_particles * solver.steps / wall_s if wall_s > 0 else 0.0,
             "bytes_per_particle": solver.bytes_per_particle(),
+            "max_density_error": book.get("max_density_error", 0.0),
+            "warnings": _warnings(book),
             "still_level": solver.initial.still_level,
             "tank_length": solver.initial.length, "tank_height": solver.initial.height,
             "resumed": self.resume_state is not None,
@@ -259,6 +262,19 @@ class Run:
                         "physics.density_diffusion", "time.integrator")},
             "settings": s.values,
         }
+
+
+DENSITY_WARNING = 0.03  # weakly compressible SPH wants |rho/rho0 - 1| near 1% (docs/stability.md)
+
+
+def _warnings(book) -> list[str]:
+    """What a finished run should tell its user even when it stayed stable."""
+    out = []
+    err = book.get("max_density_error", 0.0)
+    if err > DENSITY_WARNING:
+        out.append(f"the fluid density varied by up to {100 * err:.1f}% (more than {100 * DENSITY_WARNING:.0f}%): "
+                   "the sound speed is too low for this flow; raise physics.coefsound")
+    return out
 
 
 def _next_multiple(t: float, interval: float) -> float:
