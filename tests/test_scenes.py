@@ -19,7 +19,9 @@ def test_the_thesis_scenes_are_shipped():
 
 @pytest.mark.parametrize("name", SCENE_FILES)
 def test_scene_runs_a_few_steps(name):
-    s = load_settings(SCENES / name, {"resolution.dp": 0.025})  # the baffle is one particle thick
+    own = load_settings(SCENES / name)
+    # the tanks at 0.025 m (their baffle one particle thick); a small validation channel at its own dp
+    s = load_settings(SCENES / name, {"resolution.dp": 0.025}) if own["tank.length"] > 0.5 else own
     solver = Solver(s)
     for _ in range(3):
         assert solver.step(), solver.reason
