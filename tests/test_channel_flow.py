@@ -10,7 +10,6 @@ Dynamic boundary particles put the no-slip plane near their first layer, half a
 particle outside the plate, so the error is first order in dp: it halves when dp does.
 """
 import numpy as np
-import pytest
 
 from tisph.config import load_settings
 from tisph.solver import Solver

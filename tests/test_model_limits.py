@@ -1,7 +1,6 @@
 """Models where they should work: EOS agreement at small density variations, and density diffusion
 (zero on a uniform field, from dense to light, conservative, quieter pressure at rest)."""
 import numpy as np
-import pytest
 
 from tisph.scene import FLUID
 from tisph.solver import Solver
