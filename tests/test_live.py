@@ -72,13 +72,10 @@ def test_every_switch_takes_effect_and_compiles_once(live):
     assert c.solver.status == "ok"
 
 
-def test_a_first_flip_says_it_compiles(live):
-    c = live
-    assert c.set_model("kernel", "cubic") in (True, False)
+def test_a_first_flip_says_it_compiles():
     fresh = Controller(settings_from_dict(SLOSH))
     assert fresh.set_model("eos", "linear") is True and "compiling" in fresh.message
     assert fresh.set_model("eos", "tait") is False
-    c.set_model("kernel", "wendland")
 
 
 def test_numbers_change_without_a_new_model_combination(live):

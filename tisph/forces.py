@@ -286,10 +286,8 @@ class Interaction:
     def _boundary_sum(self, models: ti.template(), a, ca):
         """DBC: a boundary particle's density rate, from its fluid neighbours only."""
         x, v, kind = ti.static(self.ps.state.x, self.ps.state.v, self.ps.state.kind)
-        h, m = self.prm.h[None], self.prm.m[None]
-        inv_h = 1.0 / h
-        a_h2 = kernels.normalisation(models.kernel, h) * inv_h * inv_h
-        support2 = 4.0 * h * h
+        consts = self._constants(models)
+        m, inv_h, a_h2, support2 = consts[1], consts[3], consts[4], consts[5]
         xa, va = x[a], v[a]
         drho = 0.0
         ix, iz = ca % self.grid.ncx, ca // self.grid.ncx
@@ -308,10 +306,8 @@ class Interaction:
         """The turbulence model's stress T_a from the velocity gradient over all neighbours."""
         x, v = ti.static(self.ps.state.x, self.ps.state.v)
         prm = self.prm
-        h, m = prm.h[None], prm.m[None]
-        inv_h = 1.0 / h
-        a_h2 = kernels.normalisation(models.kernel, h) * inv_h * inv_h
-        support2 = 4.0 * h * h
+        consts = self._constants(models)
+        h, m, inv_h, a_h2, support2 = consts[0], consts[1], consts[3], consts[4], consts[5]
         xa, va = x[a], v[a]
         grad = ti.Matrix.zero(self.real, 2, 2)
         ix, iz = ca % self.grid.ncx, ca // self.grid.ncx
