@@ -29,6 +29,7 @@ recompiles.
 from dataclasses import dataclass
 
 import taichi as ti
+from taichi.lang import impl
 
 from . import eos, kernels, turbulence
 from .config import Settings
@@ -39,6 +40,7 @@ from .scene import FLUID
 ARTIFICIAL, LAMINAR = 0, 1
 VISCOSITY = {"artificial": ARTIFICIAL, "laminar": LAMINAR}
 NO_DIFFUSION, MOLTENI, FOURTAKAS = 0, 1, 2
+CPU_MIN_BLOCK = 512  # the fewest iterations of a range-for Taichi (1.7) gives one CPU thread
 DIFFUSION = {"none": NO_DIFFUSION, "molteni": MOLTENI, "fourtakas": FOURTAKAS}
 
 
@@ -93,6 +95,17 @@ class Interaction:
       the cell above, and the three cells of column ix + 1, so a task writes only columns
       ix and ix + 1 and no two tasks of a phase touch the same particle: no atomics.
       This halves the pair work (measured 1.9x on the force pass at dp = 0.008).
+
+    On CPU every parallel loop costs a hand-over to Taichi's thread pool, measured at
+    0.1-0.4 ms on a 2-core VM (as much as the pairs of 5,000 particles), so the symmetric
+    evaluation is one parallel loop: its worker slots take the columns of phase 0 from a
+    counter (each also computes the equation of state of its columns and clears their
+    sums), wait until every phase-0 column is done, then take the columns of phase 1
+    (each also finishing the particles no later task writes: body force, time-step
+    reductions).  Taichi gives each CPU thread a block of at least 512 iterations, so
+    there are 512 slots per thread, and a slot that finds the counter spent does nothing.
+    A slot waits only once its queue is empty, when every column taken is being run:
+    it cannot deadlock, on one thread or many.
     """
 
     def __init__(self, ps, grid, prm: RuntimeParams, real, serial: bool = False, symmetric: bool = False):
@@ -110,7 +123,14 @@ class Interaction:
             self.first_column, last = 0, grid.ncx - 1
         else:
             self.first_column, last = 1, grid.ncx - 2
+        self.last_column = last
         self.columns = tuple((last - self.first_column - phase) // 2 + 1 for phase in range(2))
+        if symmetric:
+            if impl.current_cfg().arch != ti.cpu:
+                raise ValueError("the symmetric pair pass runs on CPU only (its phases wait on each other)")
+            self.next_column = ti.field(ti.i32, 2)  # the two phases' queues
+            self.columns_done = ti.field(ti.i32, ())  # phase-0 columns finished
+            self.worker_slots = CPU_MIN_BLOCK * max(1, impl.current_cfg().cpu_max_num_threads)
 
     def allocate_for(self, models: Models) -> None:
         """Allocate what `models` needs beyond the base fields (once; never freed)."""
@@ -125,20 +145,15 @@ class Interaction:
 
     @ti.kernel
     def evaluate(self, models: ti.template()):
-        ps, prm = self.ps, self.prm
-        rho0, c0, gamma = prm.rho0[None], prm.c0[None], prm.gamma[None]
+        ps = self.ps
         self.acc_max[None] = 0.0
         self.dt_cv_min[None] = 1e30
-        ti.loop_config(serialize=self.serial)
-        for i in range(ps.n):  # once per particle: P, c and 1/rho
-            rho = ps.state.rho[i]
-            ps.p[i], ps.c[i] = eos.pressure_and_sound(models.eos, models.gamma_is_7, rho, rho0, c0, gamma)
-            ps.inv_rho[i] = 1.0 / rho
-            if ti.static(self.symmetric):
-                ps.acc[i] = ti.Vector([0.0, 0.0])
-                ps.drho[i] = 0.0
-                self.visc_dt[i] = 0.0
-        if ti.static(models.turbulence != turbulence.NO_TURBULENCE):
+        turbulent = ti.static(models.turbulence != turbulence.NO_TURBULENCE)
+        if ti.static(not self.symmetric or turbulent):  # the stress pass needs every 1/rho first
+            ti.loop_config(serialize=self.serial)
+            for i in range(ps.n):
+                self._prepare(models, i)
+        if ti.static(turbulent):
             ti.loop_config(serialize=self.serial)
             for a in range(ps.n):
                 tau = ti.Vector([0.0, 0.0, 0.0])
@@ -147,13 +162,18 @@ class Interaction:
                 self.tau[a] = tau
         if ti.static(self.symmetric):
             for phase in ti.static(range(2)):
-                ti.loop_config(serialize=self.serial)
-                for column in range(self.columns[phase]):
-                    self._column(models, self.first_column + phase + 2 * column)
+                self.next_column[phase] = 0
+            self.columns_done[None] = 0
             ti.loop_config(serialize=self.serial)
-            for a in range(ps.n):
-                if ps.cell[a] != self.grid.out and ps.state.kind[a] == FLUID:
-                    ps.acc[a] = self._finish(ps.acc[a], self.visc_dt[a], ps.c[a])
+            for _ in range(self.worker_slots):
+                self._worker(models, not turbulent)
+            ti.loop_config(serialize=True)
+            for _ in range(1):  # what no phase-1 task finishes: the first column, the particles outside
+                if ti.static(not self.grid.periodic):
+                    self._finish_column(self.first_column)
+                for a in range(self.grid.start[self.grid.out], ps.n):
+                    ps.acc[a] = ti.Vector([0.0, 0.0])
+                    ps.drho[a] = 0.0
         else:
             ti.loop_config(serialize=self.serial)
             for a in range(ps.n):
@@ -166,6 +186,20 @@ class Interaction:
                     drho = self._boundary_sum(models, a, ca)
                 ps.acc[a] = acc
                 ps.drho[a] = drho
+
+    @ti.func
+    def _prepare(self, models: ti.template(), i):
+        """P, c and 1/rho of particle i from its density, once per evaluation; the symmetric
+        pass also clears the sums its pairs add to."""
+        ps, prm = self.ps, self.prm
+        rho = ps.state.rho[i]
+        ps.p[i], ps.c[i] = eos.pressure_and_sound(models.eos, models.gamma_is_7, rho, prm.rho0[None],
+                                                  prm.c0[None], prm.gamma[None])
+        ps.inv_rho[i] = 1.0 / rho
+        if ti.static(self.symmetric):
+            ps.acc[i] = ti.Vector([0.0, 0.0])
+            ps.drho[i] = 0.0
+            self.visc_dt[i] = 0.0
 
     @ti.func
     def _finish(self, acc, visc_dt, c_a):
@@ -231,6 +265,69 @@ class Interaction:
         return mom, cont, flux_a, flux_b, ti.abs(mu)
 
     # -- the symmetric pass (CPU) -----------------------------------------------
+    @ti.func
+    def _worker(self, models: ti.template(), prepare: ti.template()):
+        """One worker slot: phase-0 columns while any is left, the wait, then phase-1 columns.
+
+        `prepare`: phase-0 column ix first computes the equation of state of columns ix and
+        ix + 1 (the only ones its pairs read) and clears their sums.  The phases are a
+        loop, not unrolled, so that the pair code compiles once.
+        """
+        for phase in range(2):
+            n_columns = self.columns[0] if phase == 0 else self.columns[1]
+            column = ti.atomic_add(self.next_column[phase], 1)
+            while column < n_columns:
+                ix = self.first_column + phase + 2 * column
+                if ti.static(prepare):
+                    if phase == 0:
+                        self._prepare_column(models, ix)
+                        self._prepare_column(models, self._right_of(ix))
+                self._column(models, ix)
+                if phase == 0:
+                    ti.atomic_add(self.columns_done[None], 1)
+                else:  # columns ix and ix + 1 are complete: every task that writes them has run
+                    self._finish_column(ix)
+                    self._finish_column(self._right_of(ix))
+                column = ti.atomic_add(self.next_column[phase], 1)
+            if phase == 0:
+                while ti.atomic_add(self.columns_done[None], 0) < n_columns:  # an atomic read: never hoisted
+                    pass
+
+    @ti.func
+    def _right_of(self, ix):
+        jx = ix + 1
+        if ti.static(self.grid.periodic):
+            if jx == self.grid.ncx:
+                jx = 0
+        return jx
+
+    @ti.func
+    def _prepare_column(self, models: ti.template(), ix):
+        """The equation of state of every particle of column ix (`_prepare`)."""
+        grid = self.grid
+        for iz in range(1, grid.ncz - 1):
+            c = iz * grid.ncx + ix
+            for i in range(grid.start[c], grid.start[c + 1]):
+                self._prepare(models, i)
+
+    @ti.func
+    def _finish_column(self, ix):
+        """`_finish` for the fluid particles of column ix, reduced over the column first."""
+        ps, grid, prm = self.ps, self.grid, self.prm
+        body = ti.Vector([prm.g_x[None], -prm.g[None]])
+        h = prm.h[None]
+        acc_max, dt_cv_min = 0.0, 1e30
+        for iz in range(1, grid.ncz - 1):
+            c = iz * grid.ncx + ix
+            for a in range(grid.start[c], grid.start[c + 1]):
+                if ps.state.kind[a] == FLUID:
+                    acc = ps.acc[a] + body
+                    ps.acc[a] = acc
+                    acc_max = ti.max(acc_max, acc.norm())
+                    dt_cv_min = ti.min(dt_cv_min, h / (ps.c[a] + self.visc_dt[a]))
+        ti.atomic_max(self.acc_max[None], acc_max)
+        ti.atomic_min(self.dt_cv_min[None], dt_cv_min)
+
     @ti.func
     def _column(self, models: ti.template(), ix):
         ps, grid = self.ps, self.grid
