@@ -115,6 +115,7 @@ class Interaction:
         self.real = real
         self.acc_max = ti.field(real, ())
         self.dt_cv_min = ti.field(real, ())
+        self.v_max = ti.field(real, ())  # max |v| of the fluid: how far it can move in a stage
         self.tau = None  # T = tau / rho (xx, xz, zz) per particle, allocated with a turbulence model
         # symmetric pass: max |mu_ab| per particle, and the columns of each phase
         self.visc_dt = ti.field(real, ps.n) if symmetric else None
@@ -148,6 +149,7 @@ class Interaction:
         ps = self.ps
         self.acc_max[None] = 0.0
         self.dt_cv_min[None] = 1e30
+        self.v_max[None] = 0.0
         turbulent = ti.static(models.turbulence != turbulence.NO_TURBULENCE)
         if ti.static(not self.symmetric or turbulent):  # the stress pass needs every 1/rho first
             ti.loop_config(serialize=self.serial)
@@ -202,11 +204,12 @@ class Interaction:
             self.visc_dt[i] = 0.0
 
     @ti.func
-    def _finish(self, acc, visc_dt, c_a):
-        """Body forces, and the fluid particle's share of the time-step reductions."""
+    def _finish(self, acc, visc_dt, c_a, v_a):
+        """Body forces, and the fluid particle's share of the reductions (time step, speed)."""
         prm = self.prm
         acc += ti.Vector([prm.g_x[None], -prm.g[None]])
         ti.atomic_max(self.acc_max[None], acc.norm())
+        ti.atomic_max(self.v_max[None], v_a.norm())
         ti.atomic_min(self.dt_cv_min[None], prm.h[None] / (c_a + visc_dt))
         return acc
 
@@ -316,7 +319,7 @@ class Interaction:
         ps, grid, prm = self.ps, self.grid, self.prm
         body = ti.Vector([prm.g_x[None], -prm.g[None]])
         h = prm.h[None]
-        acc_max, dt_cv_min = 0.0, 1e30
+        acc_max, dt_cv_min, v_max = 0.0, 1e30, 0.0
         for iz in range(1, grid.ncz - 1):
             c = iz * grid.ncx + ix
             for a in range(grid.start[c], grid.start[c + 1]):
@@ -325,7 +328,9 @@ class Interaction:
                     ps.acc[a] = acc
                     acc_max = ti.max(acc_max, acc.norm())
                     dt_cv_min = ti.min(dt_cv_min, h / (ps.c[a] + self.visc_dt[a]))
+                    v_max = ti.max(v_max, ps.state.v[a].norm())
         ti.atomic_max(self.acc_max[None], acc_max)
+        ti.atomic_max(self.v_max[None], v_max)
         ti.atomic_min(self.dt_cv_min[None], dt_cv_min)
 
     @ti.func
@@ -446,7 +451,7 @@ class Interaction:
                     acc += mom
                     drho += cont - flux_a * ps.inv_rho[b]
                     visc_dt = ti.max(visc_dt, abs_mu)
-        return self._finish(acc, visc_dt, c_a), drho
+        return self._finish(acc, visc_dt, c_a, va), drho
 
     @ti.func
     def _hydrostatic_difference(self, models: ti.template(), z_ab, rho0_g, c0, gamma):

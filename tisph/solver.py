@@ -21,6 +21,10 @@ from .scene import build_particles
 # integrator, and for the memory-bound neighbour sort.
 SERIAL_BELOW = 6000
 SERIAL_SORT_BELOW = 60000
+# Cells are this fraction wider than the support 2h, so that the Symplectic mid-step evaluation
+# can reuse the cells of level n while no particle has moved more than half of the excess
+# (a particle moves ~0.1% of 2h in half a step at dp = 0.008): one sort a step instead of two.
+CELL_SKIN = 0.02
 
 
 class Solver:
@@ -47,8 +51,11 @@ class Solver:
         serial = cpu and n < SERIAL_BELOW if parallel is None else not parallel
         serial_sort = cpu and n < SERIAL_SORT_BELOW if parallel is None else not parallel
         period = self.initial.length if settings["domain.periodic_x"] else 0.0
-        self.grid = Grid(self.particles, *self._domain_box(), cell_size=2.0 * settings.h,
+        # a periodic x wraps positions in the predictor, which old cells would not follow
+        self.skin = 0.0 if period else CELL_SKIN * 2.0 * settings.h
+        self.grid = Grid(self.particles, *self._domain_box(), cell_size=2.0 * settings.h + self.skin,
                          stable=cpu, serial=serial_sort, period_x=period)
+        self.sorts = 0  # neighbour sorts so far
         self.models = Models.from_settings(settings)
         self.prm = RuntimeParams(real)
         self.set_runtime_params()
@@ -138,10 +145,21 @@ class Solver:
         self._forces_fresh = False
 
     # -- stepping -----------------------------------------------------------
-    def _evaluate(self) -> None:
-        """Sort the particles into the grid, then the fused force pass."""
-        self.grid.sort()
+    def _evaluate(self, cells_hold: bool = False) -> None:
+        """Sort the particles into the grid (unless the current cells still hold), then the fused force pass."""
+        if not cells_hold:
+            self.grid.sort()
+            self.sorts += 1
         self.interaction.evaluate(self.models)
+
+    def _cells_hold_after(self, t: float, half: float) -> bool:
+        """Whether the cells sorted at time t still hold every pair within 2h after the
+        predictor's half step: it moves a fluid particle by half v^n (at most half v_max,
+        v_max of the evaluation at t) and the walls by S(t + half) - S(t), so a pair's
+        separation changes by at most twice the larger, which must fit in the cells' skin."""
+        moved = max(half * self.interaction.v_max[None],
+                    abs(self.motion.position(t + half) - self.motion.position(t)))
+        return 2.0 * moved <= self.skin
 
     def _time_step(self) -> float:
         dt = self.interaction.time_step(self.settings["time.cfl"])
@@ -170,8 +188,9 @@ class Solver:
             self._euler_next = False
             n_new = self.integrator.step(dt, motion.position(t + dt), motion.velocity(t + dt), int(euler))
         else:
+            cells_hold = self._cells_hold_after(t, 0.5 * dt)
             self.integrator.predictor(dt, motion.position(t + 0.5 * dt), motion.velocity(t + 0.5 * dt))
-            self._evaluate()  # forces at level n + 1/2
+            self._evaluate(cells_hold)  # forces at level n + 1/2
             n_new = self.integrator.corrector(dt, motion.position(t + dt), motion.velocity(t + dt))
         if n_new and not self._exclusions_allowed():
             self.integrator.back_to_level_n()  # keep the last good state
