@@ -1,8 +1,10 @@
-"""One neighbour sort a Symplectic step: the mid-step evaluation reuses the cells of level n.
+"""Neighbour sorts only when needed: the cells of a sort serve later evaluations.
 
-Cells are `CELL_SKIN` wider than the support 2h; the predictor moves a fluid particle by
-dt/2 v^n and the walls by S(t + dt/2) - S(t), so while twice the larger fits in the
-skin every pair within 2h still lies in neighbouring cells.  Otherwise the solver sorts.
+Cells are `CELL_SKIN` wider than the support 2h.  The solver bounds how far a fluid
+particle has moved since the last sort (each stage moves it by dt/2 v, and v is bounded
+by the speed and acceleration the force pass reduces), and the walls move exactly as
+the tank; while twice the larger fits in the skin every pair within 2h still lies in
+neighbouring cells.  Otherwise, or after a restore or an exclusion, it sorts.
 """
 import numpy as np
 import pytest
@@ -21,8 +23,8 @@ def shaken(small_settings):
 
 
 def test_reused_cells_give_the_run_of_a_sort_before_every_evaluation(shaken):
-    """Against the same solver made to sort twice a step (no skin to spend): after 150 steps
-    the probes and every particle agree to round-off; only the order of the sums differs."""
+    """Against the same solver made to sort before every evaluation (no skin to spend): after
+    150 steps the probes and every particle agree to round-off; only the order of the sums differs."""
     runs = []
     for reuse in (True, False):
         solver = Solver(shaken())
@@ -30,7 +32,10 @@ def test_reused_cells_give_the_run_of_a_sort_before_every_evaluation(shaken):
             solver.skin = 0.0
         for _ in range(STEPS):
             assert solver.step()
-        assert solver.sorts == (1 if reuse else 2) * STEPS
+        if reuse:
+            assert solver.sorts < STEPS / 4  # one sort serves several steps
+        else:
+            assert solver.sorts == 2 * STEPS
         runs.append((solver.measure(), solver.fluid_state()))
     (probes_r, fluid_r), (probes_s, fluid_s) = runs
     assert np.abs(fluid_s["v"]).max() > 0.05  # the shaking has set the water moving
@@ -39,23 +44,39 @@ def test_reused_cells_give_the_run_of_a_sort_before_every_evaluation(shaken):
     np.testing.assert_allclose(fluid_r["v"], fluid_s["v"], rtol=0, atol=1e-10 * np.abs(fluid_s["v"]).max())
 
 
-def test_a_half_step_longer_than_the_skin_sorts_again(shaken):
-    """The criterion at its edge: fluid speed or tank travel that moves a pair by just more
-    than the skin in half a step makes the cells stale; just less keeps them."""
+def test_the_cells_hold_while_the_drift_fits_in_the_skin(shaken):
+    """The criterion at its edges: fluid drift, tank travel, a restore."""
     solver = Solver(shaken())
     solver.step()
     assert solver.skin == pytest.approx(CELL_SKIN * 2.0 * solver.settings.h)
-    dt, t = solver.dt, solver.t
-    tank_travel = abs(solver.motion.position(t + 0.5 * dt) - solver.motion.position(t))
-    assert 2.0 * tank_travel < solver.skin  # the tank alone keeps them
+    shift = solver._sorted_at[0]
     for factor, hold in ((0.99, True), (1.01, False)):
-        solver.interaction.v_max[None] = factor * solver.skin / dt  # moves 2 * dt/2 * v_max
-        assert solver._cells_hold_after(t, 0.5 * dt) is hold
-    solver.interaction.v_max[None] = 0.0
-    solver.skin = 1.01 * 2.0 * tank_travel
-    assert solver._cells_hold_after(t, 0.5 * dt)
-    solver.skin = 0.99 * 2.0 * tank_travel
-    assert not solver._cells_hold_after(t, 0.5 * dt)
+        solver._drift = factor * 0.5 * solver.skin
+        assert solver._cells_hold(shift) is hold
+        solver._drift = 0.0
+        assert solver._cells_hold(shift + factor * 0.5 * solver.skin) is hold
+    assert solver._cells_hold(shift)
+    solver.particles.restore(solver.particles.snapshot())  # positions set from outside
+    assert not solver._cells_hold(shift)
+
+
+def test_the_drift_bounds_how_far_every_particle_has_moved(shaken):
+    """Step by step after a sort, the summed bound is at least, and close to, the largest
+    displacement of a fluid particle."""
+    solver = Solver(shaken())
+    for _ in range(20):
+        solver.step()
+    solver.measure()  # a fresh sort: the drift restarts from here
+    start, sorts = solver.fluid_state()["x"], solver.sorts
+    checked = 0
+    for _ in range(30):
+        solver.step()
+        if solver.sorts != sorts:
+            break
+        moved = np.linalg.norm(solver.fluid_state()["x"] - start, axis=1).max()
+        assert moved <= solver._drift < 1.5 * moved
+        checked += 1
+    assert checked >= 5
 
 
 def test_fast_water_falls_back_to_a_fresh_sort(shaken):
@@ -70,9 +91,10 @@ def test_fast_water_falls_back_to_a_fresh_sort(shaken):
     v[fast.particles.state.kind.to_numpy() == FLUID, 0] += 4.0 * fast.skin / fast.dt
     for solver in (fast, always):
         solver.particles.state.v.from_numpy(v)
+        solver.measure()  # sorts, and the forces of level n see the new speed
         before = solver.sorts
         assert solver.step()
-        assert solver.sorts - before == 2
+        assert solver.sorts - before == 1  # the mid-step sorted again
     a, b = fast.fluid_state(), always.fluid_state()
     np.testing.assert_allclose(a["x"], b["x"], rtol=0, atol=1e-13)
     np.testing.assert_allclose(a["v"], b["v"], rtol=0, atol=1e-11 * np.abs(b["v"]).max())

@@ -34,6 +34,8 @@ def test_run_writes_probes_and_summary(tmp_path):
     assert summary["scene"] == "sloshing_v1" and summary["settings"]["physics.alpha"] == 0.02
     n = summary["particles_fluid"] + summary["particles_boundary"]
     assert summary["particle_steps_per_s"] == pytest.approx(n * summary["steps"] / summary["wall_s"])
+    # a sort for each probe row at most, and one at the start: the steps reuse their cells
+    assert 1 <= summary["neighbour_sorts"] <= summary["output_rows"] + 1 + summary["steps"] // 2
     assert not list(out.glob("*.tmp"))
     # a second run into the same directory is refused, and --force allows it
     again = tisph("run", SCENES / "sloshing_v1.toml", "--out", out, "--t-end", "0.01", "--dp", "0.04")

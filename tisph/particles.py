@@ -42,6 +42,7 @@ class Particles:
         # Boundary particles keep their tank-frame position by id: x = ref + S(t).
         self.bound_ref = ti.Vector.field(2, real, max(self.n_boundary, 1))
         self.np_real = np.dtype(to_numpy_type(real))
+        self.restores = 0
         self._load(initial, shift)
 
     def _load(self, initial: InitialParticles, shift: float):
@@ -70,6 +71,7 @@ class Particles:
 
     def restore(self, data: dict[str, np.ndarray]) -> None:
         self.state.from_numpy(data)
+        self.restores += 1  # the neighbour cells no longer match the positions
 
     def by_id(self) -> dict[str, np.ndarray]:
         """Positions, velocities, densities and kinds ordered by particle id."""

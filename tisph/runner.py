@@ -247,6 +247,7 @@ class Run:
             "particles_fluid": solver.particles.n_fluid, "particles_boundary": solver.particles.n_boundary,
             "particles_excluded": sum(solver.excluded),
             "steps": solver.steps, "t_end": solver.t, "t_end_requested": s["time.t_end"],
+            "neighbour_sorts": solver.sorts,
             "dt_last": solver.dt, "dt_floor_steps": solver.dt_floor_steps,
             "output_rows": book["rows"], "snapshots": book["snapshots"],
             "setup_s": setup_s, "compile_s": compile_s, "wall_s": wall_s, "output_s": book["output_s"],

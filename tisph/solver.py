@@ -21,9 +21,9 @@ from .scene import build_particles
 # integrator, and for the memory-bound neighbour sort.
 SERIAL_BELOW = 6000
 SERIAL_SORT_BELOW = 60000
-# Cells are this fraction wider than the support 2h, so that the Symplectic mid-step evaluation
-# can reuse the cells of level n while no particle has moved more than half of the excess
-# (a particle moves ~0.1% of 2h in half a step at dp = 0.008): one sort a step instead of two.
+# Cells are this fraction wider than the support 2h, so that later evaluations can reuse the
+# cells of a sort while no particle has moved more than half of the excess (a particle moves
+# ~0.2% of 2h in a step at dp = 0.008): a sort every ~10 steps instead of two a step.
 CELL_SKIN = 0.02
 
 
@@ -56,6 +56,8 @@ class Solver:
         self.grid = Grid(self.particles, *self._domain_box(), cell_size=2.0 * settings.h + self.skin,
                          stable=cpu, serial=serial_sort, period_x=period)
         self.sorts = 0  # neighbour sorts so far
+        self._sorted_at = None  # (tank position S, particles.restores) at the last sort
+        self._drift = math.inf  # bound on how far a fluid particle has moved since then
         self.models = Models.from_settings(settings)
         self.prm = RuntimeParams(real)
         self.set_runtime_params()
@@ -145,21 +147,29 @@ class Solver:
         self._forces_fresh = False
 
     # -- stepping -----------------------------------------------------------
-    def _evaluate(self, cells_hold: bool = False) -> None:
-        """Sort the particles into the grid (unless the current cells still hold), then the fused force pass."""
-        if not cells_hold:
+    def _evaluate(self, shift: float, sort: bool = False) -> None:
+        """The fused force pass, after a neighbour sort unless the cells of the last one still hold.
+
+        `shift`: the tank's position S now; `sort` forces a sort.
+        """
+        if sort or not self._cells_hold(shift):
             self.grid.sort()
             self.sorts += 1
+            self._sorted_at, self._drift = (shift, self.particles.restores), 0.0
         self.interaction.evaluate(self.models)
 
-    def _cells_hold_after(self, t: float, half: float) -> bool:
-        """Whether the cells sorted at time t still hold every pair within 2h after the
-        predictor's half step: it moves a fluid particle by half v^n (at most half v_max,
-        v_max of the evaluation at t) and the walls by S(t + half) - S(t), so a pair's
-        separation changes by at most twice the larger, which must fit in the cells' skin."""
-        moved = max(half * self.interaction.v_max[None],
-                    abs(self.motion.position(t + half) - self.motion.position(t)))
-        return 2.0 * moved <= self.skin
+    def _cells_hold(self, shift: float) -> bool:
+        """Whether every pair within 2h still lies in neighbouring cells of the last sort.
+
+        Since that sort a fluid particle has moved at most `_drift` (a bound summed stage by
+        stage in `step`) and a wall particle exactly |S - S_sort|, so the separation of a pair
+        has changed by at most twice the larger: that must fit in the skin by which the cells
+        are wider than 2h.  Particles restored from outside (a checkpoint) or excluded make
+        the cells stale.
+        """
+        if self._sorted_at is None or self._sorted_at[1] != self.particles.restores:
+            return False
+        return 2.0 * max(self._drift, abs(shift - self._sorted_at[0])) <= self.skin
 
     def _time_step(self) -> float:
         dt = self.interaction.time_step(self.settings["time.cfl"])
@@ -178,8 +188,9 @@ class Solver:
             return False
         motion, t = self.motion, self.t
         if not self._forces_fresh:
-            self._evaluate()  # forces at level n
+            self._evaluate(motion.position(t))  # forces at level n
         self._forces_fresh = False
+        v_max = self.interaction.v_max[None]  # max |v^n| of the fluid
         dt = self._time_step()  # CFL limit from those forces
         if math.isnan(dt):
             return self._fail("the time step is not finite (forces blew up)")
@@ -187,11 +198,17 @@ class Solver:
             euler = self._euler_next or self.steps % self.settings["time.verlet_steps"] == 0
             self._euler_next = False
             n_new = self.integrator.step(dt, motion.position(t + dt), motion.velocity(t + dt), int(euler))
+            self._drift += dt * v_max + 0.5 * dt * dt * self.interaction.acc_max[None]  # dt v^n + dt^2 F^n / 2
         else:
-            cells_hold = self._cells_hold_after(t, 0.5 * dt)
-            self.integrator.predictor(dt, motion.position(t + 0.5 * dt), motion.velocity(t + 0.5 * dt))
-            self._evaluate(cells_hold)  # forces at level n + 1/2
+            half = 0.5 * dt
+            self.integrator.predictor(dt, motion.position(t + half), motion.velocity(t + half))
+            self._drift += half * v_max  # x^{n+1/2} - x^n = dt/2 v^n
+            self._evaluate(motion.position(t + half))  # forces at level n + 1/2
             n_new = self.integrator.corrector(dt, motion.position(t + dt), motion.velocity(t + dt))
+            # x^{n+1} - x^{n+1/2} = dt/2 v^{n+1} = dt/2 (v^n + dt F^{n+1/2})
+            self._drift += half * (v_max + dt * self.interaction.acc_max[None])
+        if n_new:
+            self._drift = math.inf  # excluded particles must leave the cells
         if n_new and not self._exclusions_allowed():
             self.integrator.back_to_level_n()  # keep the last good state
             return False
@@ -221,7 +238,7 @@ class Solver:
 
     def measure(self) -> list[float]:
         """Probe values at the current time, in the scene's declaration order."""
-        self._evaluate()
+        self._evaluate(self.tank_x(), sort=True)  # the probes search fresh cells
         self._forces_fresh = True
         return self.probes.measure(self.models, self.tank_x())
 
