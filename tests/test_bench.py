@@ -13,7 +13,8 @@ def test_bench_one_reports_throughput_phases_and_memory():
     assert r["particle_steps_per_s"] == pytest.approx(r["particles"] / (r["step_ms"] / 1e3))
     assert set(r["phases_ms_per_step"]) == set(PHASES) | {"probes", "output"}
     assert all(v >= 0 for v in r["phases_ms_per_step"].values())
-    assert r["phases_ms_per_step"]["forces"] > 0 and r["phases_ms_per_step"]["neighbour_search"] > 0
+    assert r["phases_ms_per_step"]["forces"] > 0 and r["phases_ms_per_step"]["neighbour_search"] >= 0
+    assert 0 <= r["sorts_per_step"] <= 0.5  # still water: the cells of one sort serve many steps
     assert sum(r["phase_share"].values()) == pytest.approx(1.0)
     assert r["per_call_ms"]["output"] > 0 and r["phases_ms_per_step"]["output"] == 0  # no snapshots in the scene
     assert r["peak_rss_bytes"] > 10 * 2 ** 20 and 100 < r["bytes_per_particle"] < 2000

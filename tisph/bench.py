@@ -109,7 +109,9 @@ def bench_one(scene: str, dp: float, steps: int, arch: str = "cpu", precision: s
     solver.warm_up()
     compile_s = time.perf_counter() - t0
     _steps(solver, SETTLE_STEPS, ti.sync)
+    sorts = solver.sorts
     step_s, taken, sim = _steps(solver, steps, ti.sync)
+    sorts = solver.sorts - sorts  # a sort serves steps while the particles stay within the cells' skin
     with PhaseTimer(solver, ti.sync) as timer:
         split_s, split_taken, _ = _steps(solver, steps, ti.sync)
     if solver.status != "ok" or taken == 0 or split_taken == 0:
@@ -133,7 +135,7 @@ def bench_one(scene: str, dp: float, steps: int, arch: str = "cpu", precision: s
         "scene": s["scene.name"], "scene_file": str(scene), "arch": arch, "precision": precision, "dp": dp,
         "particles": n, "particles_fluid": solver.particles.n_fluid, "steps": taken, "dt_mean": dt,
         "setup_s": setup_s, "compile_s": compile_s, "step_ms": 1e3 * step_s / taken,
-        "particle_steps_per_s": n * taken / step_s,
+        "particle_steps_per_s": n * taken / step_s, "sorts_per_step": sorts / taken,
         "phases_ms_per_step": {k: 1e3 * v for k, v in per_step.items()},
         "phase_share": {k: v / sum(per_step.values()) for k, v in per_step.items()},
         "per_call_ms": {"probes": 1e3 * probes_s, "output": 1e3 * output_s},
@@ -227,7 +229,8 @@ def backend_check(arch: str, precision: str) -> None:
 def format_result(r: dict) -> str:
     share = "  ".join(f"{k.replace('neighbour_search', 'search')} {100 * v:.0f}%" for k, v in r["phase_share"].items())
     return (f"dp={r['dp']:g}: {r['particles']} particles, {r['particle_steps_per_s'] / 1e6:.2f} M particle-steps/s "
-            f"({r['step_ms']:.2f} ms/step, dt {r['dt_mean']:.2e} s), setup {r['setup_s']:.1f} s, "
+            f"({r['step_ms']:.2f} ms/step, dt {r['dt_mean']:.2e} s, {r['sorts_per_step']:.2f} sorts/step), "
+            f"setup {r['setup_s']:.1f} s, "
             f"compile {r['compile_s']:.1f} s, peak {r['peak_rss_bytes'] / 2 ** 20:.0f} MiB, "
             f"{r['bytes_per_particle']:.0f} B/particle\n    split of a step: {share}  "
             f"(probes {r['per_call_ms']['probes']:.2f} ms a call, a snapshot {r['per_call_ms']['output']:.0f} ms)")
