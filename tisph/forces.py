@@ -124,7 +124,6 @@ class Interaction:
             self.first_column, last = 0, grid.ncx - 1
         else:
             self.first_column, last = 1, grid.ncx - 2
-        self.last_column = last
         self.columns = tuple((last - self.first_column - phase) // 2 + 1 for phase in range(2))
         if symmetric:
             if impl.current_cfg().arch != ti.cpu:

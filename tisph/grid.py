@@ -1,7 +1,8 @@
 """Dense uniform neighbour grid with a counting sort that reorders the particles.
 
-Cells of size 2h (the kernel support) cover the box the tank sweeps, with one
-empty cell of padding all round so the 3 x 3 search never leaves the grid.
+Cells at least the kernel support 2h wide (the solver adds a skin, so that one sort can
+serve several evaluations) cover the box the tank sweeps, with one empty cell of padding
+all round so the 3 x 3 search never leaves the grid.
 Cells are numbered row by row (c = iz * ncx + ix), so the three cells of one
 row are contiguous after the sort and a particle visits its neighbours as three
 index ranges, one per row (DualSPHysics' cell-ordered layout).
