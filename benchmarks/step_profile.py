@@ -69,12 +69,12 @@ def main(argv=None) -> int:
     import taichi as ti
     from taichi.profiler.kernel_profiler import get_default_kernel_profiler
 
+    from tisph import backend
+
     options = {"kernel_profiler": True}
     if args.threads:
         options["cpu_max_num_threads"] = args.threads
-    ti.init(arch=ti.cpu, default_fp=ti.f64, default_ip=ti.i32, log_level=ti.WARN, random_seed=0, **options)
-    from tisph import backend
-    backend._current = ("cpu", "f64")  # Taichi is initialised here, with the profiler on
+    backend.init("cpu", "f64", **options)
 
     from tisph.config import load_settings
     from tisph.solver import Solver

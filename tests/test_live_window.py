@@ -36,15 +36,22 @@ SCRIPT = textwrap.dedent("""
 """)
 
 
-@pytest.mark.skipif(shutil.which("xvfb-run") is None, reason="xvfb-run (Debian's xvfb) is not installed")
-def test_live_window_runs_switches_and_saves_a_screenshot(tmp_path):
+def on_a_virtual_screen(args: list[str], cwd) -> subprocess.CompletedProcess:
+    """Run this Python with `args` under Xvfb; skip where GGUI has no working Vulkan."""
     ok, why = vulkan_status("cpu")
     if not ok:
         pytest.skip(f"no working Vulkan for GGUI: {why}")
+    return subprocess.run(["xvfb-run", "-a", "-s", "-screen 0 1400x900x24", sys.executable, *args],
+                          capture_output=True, text=True, timeout=300, cwd=cwd)
+
+
+NEEDS_XVFB = pytest.mark.skipif(shutil.which("xvfb-run") is None, reason="xvfb-run (Debian's xvfb) is not installed")
+
+
+@NEEDS_XVFB
+def test_live_window_runs_switches_and_saves_a_screenshot(tmp_path):
     shot = tmp_path / "live.png"
-    tests = os.path.dirname(__file__)
-    done = subprocess.run(["xvfb-run", "-a", "-s", "-screen 0 1400x900x24", sys.executable, "-c", SCRIPT,
-                           str(shot), tests], capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    done = on_a_virtual_screen(["-c", SCRIPT, str(shot), os.path.dirname(__file__)], tmp_path)
     assert done.returncode == 0, done.stderr[-2000:]
     last = done.stdout.strip().splitlines()[-1].split()
     assert last[:2] == ["ok", "ok"] and int(last[2]) > 0 and last[3] == "cubic"
@@ -91,17 +98,13 @@ def test_live_command_bad_options(argv, words, capsys):
         assert w in err[0]
 
 
-@pytest.mark.skipif(shutil.which("xvfb-run") is None, reason="xvfb-run (Debian's xvfb) is not installed")
+@NEEDS_XVFB
 def test_live_command_opens_the_window_and_saves_the_last_frame(tmp_path):
-    ok, why = vulkan_status("cpu")
-    if not ok:
-        pytest.skip(f"no working Vulkan for GGUI: {why}")
     from conftest import SCENES
 
     shot = tmp_path / "last.png"
-    done = subprocess.run(["xvfb-run", "-a", "-s", "-screen 0 1400x900x24", sys.executable, "-m", "tisph", "live",
-                           str(SCENES / "sloshing_v1.toml"), "--dp", "0.05", "--frames", "8", "--screenshot",
-                           str(shot)], capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    done = on_a_virtual_screen(["-m", "tisph", "live", str(SCENES / "sloshing_v1.toml"), "--dp", "0.05",
+                                "--frames", "8", "--screenshot", str(shot)], tmp_path)
     assert done.returncode == 0, done.stderr[-2000:]
     import imageio.v3 as iio
 

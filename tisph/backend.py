@@ -30,8 +30,10 @@ def cuda_available() -> bool:
         return False
 
 
-def init(arch: str = "cpu", precision: str = "f64") -> None:
-    """Initialise Taichi once; a change of arch or precision resets it (old fields die)."""
+def init(arch: str = "cpu", precision: str = "f64", **taichi_options) -> None:
+    """Initialise Taichi once; a change of arch or precision resets it (old fields die).
+
+    `taichi_options` go to `ti.init` on a first start (the profile benchmark's kernel profiler)."""
     global _current
     if arch not in ARCHS:
         raise ConfigError(f"--arch {arch!r}: must be one of {', '.join(ARCHS)}")
@@ -44,7 +46,7 @@ def init(arch: str = "cpu", precision: str = "f64") -> None:
     if _current is not None:
         ti.reset()
     ti.init(arch=getattr(ti, arch), default_fp=getattr(ti, precision), default_ip=ti.i32,
-            log_level=ti.WARN, random_seed=0)
+            log_level=ti.WARN, random_seed=0, **taichi_options)
     _current = (arch, precision)
 
 

@@ -203,13 +203,29 @@ class Interaction:
             self.visc_dt[i] = 0.0
 
     @ti.func
-    def _finish(self, acc, visc_dt, c_a, v_a):
-        """Body forces, and the fluid particle's share of the reductions (time step, speed)."""
+    def _body_and_h(self):
         prm = self.prm
-        acc += ti.Vector([prm.g_x[None], -prm.g[None]])
-        ti.atomic_max(self.acc_max[None], acc.norm())
-        ti.atomic_max(self.v_max[None], v_a.norm())
-        ti.atomic_min(self.dt_cv_min[None], prm.h[None] / (c_a + visc_dt))
+        return ti.Vector([prm.g_x[None], -prm.g[None]]), prm.h[None]
+
+    @ti.func
+    def _finished(self, acc, visc_dt, c_a, v_a, body, h):
+        """A fluid particle's acceleration with the body forces, and its share of the reductions:
+        (|dv/dt|, h / (c + max |mu|), |v|), which `_reduce` folds into the fields."""
+        acc += body
+        return acc, ti.Vector([acc.norm(), h / (c_a + visc_dt), v_a.norm()])
+
+    @ti.func
+    def _reduce(self, shares):
+        ti.atomic_max(self.acc_max[None], shares[0])
+        ti.atomic_min(self.dt_cv_min[None], shares[1])
+        ti.atomic_max(self.v_max[None], shares[2])
+
+    @ti.func
+    def _finish(self, acc, visc_dt, c_a, v_a):
+        """`_finished` and `_reduce` for one particle (the gather pass)."""
+        body, h = self._body_and_h()
+        acc, shares = self._finished(acc, visc_dt, c_a, v_a, body, h)
+        self._reduce(shares)
         return acc
 
     @ti.func
@@ -315,22 +331,18 @@ class Interaction:
     @ti.func
     def _finish_column(self, ix):
         """`_finish` for the fluid particles of column ix, reduced over the column first."""
-        ps, grid, prm = self.ps, self.grid, self.prm
-        body = ti.Vector([prm.g_x[None], -prm.g[None]])
-        h = prm.h[None]
-        acc_max, dt_cv_min, v_max = 0.0, 1e30, 0.0
+        ps, grid = self.ps, self.grid
+        body, h = self._body_and_h()
+        column = ti.Vector([0.0, 1e30, 0.0])  # the column's (max |dv/dt|, min dt_cv, max |v|)
         for iz in range(1, grid.ncz - 1):
             c = iz * grid.ncx + ix
             for a in range(grid.start[c], grid.start[c + 1]):
                 if ps.state.kind[a] == FLUID:
-                    acc = ps.acc[a] + body
+                    acc, shares = self._finished(ps.acc[a], self.visc_dt[a], ps.c[a], ps.state.v[a], body, h)
                     ps.acc[a] = acc
-                    acc_max = ti.max(acc_max, acc.norm())
-                    dt_cv_min = ti.min(dt_cv_min, h / (ps.c[a] + self.visc_dt[a]))
-                    v_max = ti.max(v_max, ps.state.v[a].norm())
-        ti.atomic_max(self.acc_max[None], acc_max)
-        ti.atomic_max(self.v_max[None], v_max)
-        ti.atomic_min(self.dt_cv_min[None], dt_cv_min)
+                    column = ti.Vector([ti.max(column[0], shares[0]), ti.min(column[1], shares[1]),
+                                        ti.max(column[2], shares[2])])
+        self._reduce(column)
 
     @ti.func
     def _column(self, models: ti.template(), ix):
