@@ -261,9 +261,10 @@ class Interaction:
         both = fluid_a and fluid_b
         wall_factor = 1.0 if both else consts[7]
         pi_ab = 0.0
-        if ti.static(models.viscosity == ARTIFICIAL):
-            if dvr < 0.0:
-                pi_ab = -2.0 * consts[6] * wall_factor * cbar * mu / (rho_a + rho_b)
+        if ti.static(models.viscosity == ARTIFICIAL):  # only approaching pairs, without a branch:
+            # in a developed flow the sign of v_ab . r_ab is a coin toss the CPU mispredicts
+            mu_approach = h * ti.min(dvr, 0.0) * inv_r2
+            pi_ab = -2.0 * consts[6] * wall_factor * cbar * mu_approach / (rho_a + rho_b)
         mom = -(m * (p_a + ps.p[b]) * inv_rho_a * inv_rho_b + m * pi_ab) * f * r
         if ti.static(models.viscosity == LAMINAR):
             mom += 4.0 * m * consts[8] * wall_factor * r2 * f * inv_r2 / (rho_a + rho_b) * dv
