@@ -5,10 +5,14 @@ particle has moved since the last sort (each stage moves it by dt/2 v, and v is 
 by the speed and acceleration the force pass reduces), and the walls move exactly as
 the tank; while twice the larger fits in the skin every pair within 2h still lies in
 neighbouring cells.  Otherwise, or after a restore or an exclusion, it sorts.
+
+The evaluation that traverses the cells also lists each particle's partners within
+2h + skin; while the cells hold, evaluations visit only the listed pairs.
 """
 import numpy as np
 import pytest
 
+from tisph import forces
 from tisph.scene import FLUID
 from tisph.solver import CELL_SKIN, Solver
 
@@ -22,9 +26,15 @@ def shaken(small_settings):
                                           {"name": "p", "type": "pressure", "x": 0.02, "z": 0.05}])
 
 
-def test_reused_cells_give_the_run_of_a_sort_before_every_evaluation(shaken):
+@pytest.mark.parametrize("limit", [None, ("MAX_NEIGHBOURS", 3), ("MAX_OFFSET", 20)],
+                         ids=["listed-pairs", "too-many-partners", "partner-too-far-in-memory"])
+def test_reused_cells_give_the_run_of_a_sort_before_every_evaluation(shaken, monkeypatch, limit):
     """Against the same solver made to sort before every evaluation (no skin to spend): after
-    150 steps the probes and every particle agree to round-off; only the order of the sums differs."""
+    150 steps the probes and every particle agree to round-off; only the order of the sums
+    differs.  Between sorts the pairs come from the neighbour list or, where a particle has
+    a partner the list cannot hold, from the cells again."""
+    if limit:
+        monkeypatch.setattr(forces, *limit)
     runs = []
     for reuse in (True, False):
         solver = Solver(shaken())
@@ -34,6 +44,7 @@ def test_reused_cells_give_the_run_of_a_sort_before_every_evaluation(shaken):
             assert solver.step()
         if reuse:
             assert solver.sorts < STEPS / 4  # one sort serves several steps
+            assert solver.interaction.has_list is (limit is None)
         else:
             assert solver.sorts == 2 * STEPS
         runs.append((solver.measure(), solver.fluid_state()))
@@ -42,6 +53,26 @@ def test_reused_cells_give_the_run_of_a_sort_before_every_evaluation(shaken):
     np.testing.assert_allclose(probes_r, probes_s, rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(fluid_r["x"], fluid_s["x"], rtol=0, atol=1e-12)
     np.testing.assert_allclose(fluid_r["v"], fluid_s["v"], rtol=0, atol=1e-10 * np.abs(fluid_s["v"]).max())
+
+
+def test_the_listed_pairs_give_the_forces_of_the_cells(shaken):
+    """At the same state, some steps after a sort: the list holds every pair within 2h, in
+    the order the cells give them, so the sums agree to round-off (the two loops compile to
+    different instructions under fast math); one pair missed or doubled would be ~1e-2."""
+    solver = Solver(shaken())
+    for _ in range(20):
+        assert solver.step()
+    it, ps = solver.interaction, solver.particles
+    assert it.has_list and solver._cells_hold(solver.tank_x())
+    count = it.neighbour_count.to_numpy()
+    assert 0 < count.mean() <= count.max() <= forces.MAX_NEIGHBOURS
+    sums = []
+    for listed in (True, False):
+        it.evaluate(solver.models, listed=listed)
+        sums.append((ps.acc.to_numpy(), ps.drho.to_numpy(), it.acc_max[None], it.dt_cv_min[None]))
+    for from_list, from_cells in zip(*sums):
+        np.testing.assert_allclose(from_list, from_cells, rtol=1e-12, atol=1e-12 * np.abs(from_cells).max())
+    assert np.abs(sums[0][0]).max() > 0.0
 
 
 def test_the_cells_hold_while_the_drift_fits_in_the_skin(shaken):

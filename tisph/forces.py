@@ -41,6 +41,8 @@ ARTIFICIAL, LAMINAR = 0, 1
 VISCOSITY = {"artificial": ARTIFICIAL, "laminar": LAMINAR}
 NO_DIFFUSION, MOLTENI, FOURTAKAS = 0, 1, 2
 CPU_MIN_BLOCK = 512  # the fewest iterations of a range-for Taichi (1.7) gives one CPU thread
+MAX_NEIGHBOURS = 24  # listed partners a particle (half stencil within 2h + skin: ~9 on average, 18 the most seen)
+MAX_OFFSET = 32767  # a listed partner is stored as b - a in 16 bits
 DIFFUSION = {"none": NO_DIFFUSION, "molteni": MOLTENI, "fourtakas": FOURTAKAS}
 
 
@@ -106,9 +108,18 @@ class Interaction:
     there are 512 slots per thread, and a slot that finds the counter spent does nothing.
     A slot waits only once its queue is empty, when every column taken is being run:
     it cannot deadlock, on one thread or many.
+
+    The neighbour list (symmetric pass, `list_radius` > 0): an evaluation that traverses
+    the cells also lists each particle's partners of the half stencil within `list_radius`
+    (2h + the cells' skin), and `evaluate(models, listed=True)` then visits only those.  The
+    solver asks for it while the cells of the last sort hold, which bounds the drift of
+    every pair by the skin: no pair can have come within 2h unlisted.  In a developed flow
+    a third of the ~30 candidates a particle tests in the cells lie inside 2h, in no order
+    the CPU can predict; the list removes those tests.
     """
 
-    def __init__(self, ps, grid, prm: RuntimeParams, real, serial: bool = False, symmetric: bool = False):
+    def __init__(self, ps, grid, prm: RuntimeParams, real, serial: bool = False, symmetric: bool = False,
+                 list_radius: float = 0.0):
         self.ps, self.grid, self.prm = ps, grid, prm
         self.serial = serial
         self.symmetric = symmetric
@@ -131,6 +142,15 @@ class Interaction:
             self.next_column = ti.field(ti.i32, 2)  # the two phases' queues
             self.columns_done = ti.field(ti.i32, ())  # phase-0 columns finished
             self.worker_slots = CPU_MIN_BLOCK * max(1, impl.current_cfg().cpu_max_num_threads)
+        self.listing = symmetric and list_radius > 0.0
+        self.list_radius2 = list_radius * list_radius
+        self.max_neighbours, self.max_offset = MAX_NEIGHBOURS, MAX_OFFSET  # read here: tests lower them
+        self.neighbours = self.neighbour_count = None
+        self.has_list = False  # the last traversal listed every pair within list_radius
+        if self.listing:  # a particle's partners as b - a; more than max_neighbours overflow
+            self.neighbours = ti.field(ti.i16, (ps.n, self.max_neighbours))
+            self.neighbour_count = ti.field(ti.i32, ps.n)
+            self.list_overflow = ti.field(ti.i32, ())  # the last traversal could not list every pair
 
     def allocate_for(self, models: Models) -> None:
         """Allocate what `models` needs beyond the base fields (once; never freed)."""
@@ -141,10 +161,20 @@ class Interaction:
         """Memory of the fields beyond the particles': the turbulence stress, the symmetric pass' buffer."""
         from .particles import field_bytes
 
-        return sum(field_bytes(f) for f in (self.tau, self.visc_dt) if f is not None)
+        return sum(field_bytes(f) for f in (self.tau, self.visc_dt, self.neighbours, self.neighbour_count)
+                   if f is not None)
+
+    def evaluate(self, models: Models, listed: bool = False) -> None:
+        """The fused pass.  `listed`: visit the pairs the last traversal listed, not the cells
+        (the caller vouches that they still hold: see the class docstring)."""
+        if listed and not self.has_list:
+            raise ValueError("no neighbour list to visit: the last traversal did not make one")
+        self._evaluate(models, listed)
+        if self.listing and not listed:  # read once a traversal, not every evaluation
+            self.has_list = self.list_overflow[None] == 0
 
     @ti.kernel
-    def evaluate(self, models: ti.template()):
+    def _evaluate(self, models: ti.template(), listed: ti.template()):
         ps = self.ps
         self.acc_max[None] = 0.0
         self.dt_cv_min[None] = 1e30
@@ -165,9 +195,11 @@ class Interaction:
             for phase in ti.static(range(2)):
                 self.next_column[phase] = 0
             self.columns_done[None] = 0
+            if ti.static(self.listing and not listed):
+                self.list_overflow[None] = 0
             ti.loop_config(serialize=self.serial)
             for _ in range(self.worker_slots):
-                self._worker(models, not turbulent)
+                self._worker(models, not turbulent, listed)
             ti.loop_config(serialize=True)
             for _ in range(1):  # what no phase-1 task finishes: the first column, the particles outside
                 if ti.static(not self.grid.periodic):
@@ -285,12 +317,13 @@ class Interaction:
 
     # -- the symmetric pass (CPU) -----------------------------------------------
     @ti.func
-    def _worker(self, models: ti.template(), prepare: ti.template()):
+    def _worker(self, models: ti.template(), prepare: ti.template(), listed: ti.template()):
         """One worker slot: phase-0 columns while any is left, the wait, then phase-1 columns.
 
         `prepare`: phase-0 column ix first computes the equation of state of columns ix and
-        ix + 1 (the only ones its pairs read) and clears their sums.  The phases are a
-        loop, not unrolled, so that the pair code compiles once.
+        ix + 1 (the only ones its pairs read) and clears their sums.  `listed`: the pairs come
+        from the neighbour list.  The phases are a loop, not unrolled, so that the pair code
+        compiles once.
         """
         for phase in range(2):
             n_columns = self.columns[0] if phase == 0 else self.columns[1]
@@ -301,7 +334,7 @@ class Interaction:
                     if phase == 0:
                         self._prepare_column(models, ix)
                         self._prepare_column(models, self._right_of(ix))
-                self._column(models, ix)
+                self._column(models, ix, listed)
                 if phase == 0:
                     ti.atomic_add(self.columns_done[None], 1)
                 else:  # columns ix and ix + 1 are complete: every task that writes them has run
@@ -346,7 +379,9 @@ class Interaction:
         self._reduce(column)
 
     @ti.func
-    def _column(self, models: ti.template(), ix):
+    def _column(self, models: ti.template(), ix, listed: ti.template()):
+        """Every pair of the half stencil of column ix's particles, from the cells (listing them
+        where there is a list) or from the list."""
         ps, grid = self.ps, self.grid
         ncx = grid.ncx
         consts = self._constants(models)
@@ -364,36 +399,72 @@ class Interaction:
                 fluid_a = ps.state.kind[a] == FLUID
                 xa, va = ps.state.x[a], ps.state.v[a]
                 # (summing a's terms in registers instead measured slower: 1.4x against 1.5-1.8x)
-                self._pairs_of(models, consts, a, xa, va, pa, fluid_a, tau_a, a + 1, grid.start[c + 1], 0.0)
-                above = c + ncx
-                self._pairs_of(models, consts, a, xa, va, pa, fluid_a, tau_a, grid.start[above],
-                               grid.start[above + 1], 0.0)
-                for dz in ti.static(range(-1, 2)):
-                    right = (iz + dz) * ncx + jx
-                    self._pairs_of(models, consts, a, xa, va, pa, fluid_a, tau_a, grid.start[right],
-                                   grid.start[right + 1], shift)
+                if ti.static(listed):
+                    self._listed_pairs_of(models, consts, a, xa, va, pa, fluid_a, tau_a)
+                else:
+                    n = self._pairs_of(models, consts, a, xa, va, pa, fluid_a, tau_a, a + 1, grid.start[c + 1],
+                                       0.0, 0)
+                    above = c + ncx
+                    n = self._pairs_of(models, consts, a, xa, va, pa, fluid_a, tau_a, grid.start[above],
+                                       grid.start[above + 1], 0.0, n)
+                    for dz in ti.static(range(-1, 2)):
+                        right = (iz + dz) * ncx + jx
+                        n = self._pairs_of(models, consts, a, xa, va, pa, fluid_a, tau_a, grid.start[right],
+                                           grid.start[right + 1], shift, n)
+                    if ti.static(self.listing):
+                        self.neighbour_count[a] = n
 
     @ti.func
-    def _pairs_of(self, models: ti.template(), consts, a, xa, va, pa, fluid_a, tau_a, b0, b1, shift):
-        """Particle a (rho, p, c, 1/rho in `pa`) with particles b0..b1 - 1, each pair written to both."""
+    def _pairs_of(self, models: ti.template(), consts, a, xa, va, pa, fluid_a, tau_a, b0, b1, shift, n_listed):
+        """Particle a (rho, p, c, 1/rho in `pa`) with particles b0..b1 - 1, each pair written to both.
+
+        Where there is a list, the partners within `list_radius` go into a's slots from
+        `n_listed` on; returns the new count."""
         ps = self.ps
         support2 = consts[5]
         for b in range(b0, b1):
             r = self.grid.separation(xa, ps.state.x[b], shift)
             r2 = r.dot(r)
+            if ti.static(self.listing):
+                if r2 < self.list_radius2 and (fluid_a or ps.state.kind[b] == FLUID):
+                    offset = b - a
+                    if n_listed < self.max_neighbours and ti.abs(offset) <= self.max_offset:
+                        self.neighbours[a, n_listed] = ti.cast(offset, ti.i16)
+                    else:
+                        self.list_overflow[None] = 1  # every writer writes 1: no atomic needed
+                    n_listed += 1
             if r2 < support2:
-                fluid_b = ps.state.kind[b] == FLUID
-                if fluid_a or fluid_b:
-                    mom, cont, flux_a, flux_b, abs_mu = self._pair(models, consts, b, r, r2, fluid_a, fluid_b, va,
-                                                                   pa[0], pa[1], pa[2], pa[3], tau_a)
-                    ps.drho[a] = ps.drho[a] + cont - flux_a * ps.inv_rho[b]  # plain writes: no atomics
-                    ps.drho[b] = ps.drho[b] + cont - flux_b * pa[3]
-                    if fluid_a:
-                        ps.acc[a] = ps.acc[a] + mom
-                        self.visc_dt[a] = ti.max(self.visc_dt[a], abs_mu)
-                    if fluid_b:
-                        ps.acc[b] = ps.acc[b] - mom
-                        self.visc_dt[b] = ti.max(self.visc_dt[b], abs_mu)
+                self._both(models, consts, a, b, r, r2, va, pa, fluid_a, tau_a)
+        return n_listed
+
+    @ti.func
+    def _listed_pairs_of(self, models: ti.template(), consts, a, xa, va, pa, fluid_a, tau_a):
+        """`_pairs_of` over a's listed partners (never across a periodic x: no list there)."""
+        ps = self.ps
+        support2 = consts[5]
+        for slot in range(self.neighbour_count[a]):
+            b = a + ti.cast(self.neighbours[a, slot], ti.i32)
+            r = xa - ps.state.x[b]
+            r2 = r.dot(r)
+            if r2 < support2:
+                self._both(models, consts, a, b, r, r2, va, pa, fluid_a, tau_a)
+
+    @ti.func
+    def _both(self, models: ti.template(), consts, a, b, r, r2, va, pa, fluid_a, tau_a):
+        """The pair (a, b) inside the support, a or b fluid, written to both particles."""
+        ps = self.ps
+        fluid_b = ps.state.kind[b] == FLUID
+        if fluid_a or fluid_b:
+            mom, cont, flux_a, flux_b, abs_mu = self._pair(models, consts, b, r, r2, fluid_a, fluid_b, va,
+                                                           pa[0], pa[1], pa[2], pa[3], tau_a)
+            ps.drho[a] = ps.drho[a] + cont - flux_a * ps.inv_rho[b]  # plain writes: no atomics
+            ps.drho[b] = ps.drho[b] + cont - flux_b * pa[3]
+            if fluid_a:
+                ps.acc[a] = ps.acc[a] + mom
+                self.visc_dt[a] = ti.max(self.visc_dt[a], abs_mu)
+            if fluid_b:
+                ps.acc[b] = ps.acc[b] - mom
+                self.visc_dt[b] = ti.max(self.visc_dt[b], abs_mu)
 
     # -- the gather pass (GPUs) -----------------------------------------------
     @ti.func

@@ -62,7 +62,10 @@ class Solver:
         self.prm = RuntimeParams(real)
         self.set_runtime_params()
         symmetric = cpu if symmetric is None else symmetric
-        self.interaction = Interaction(self.particles, self.grid, self.prm, real, serial, symmetric)
+        # the symmetric pass lists the pairs within 2h + skin at each traversal, and visits only
+        # those while the cells hold (no list without a skin: periodic x)
+        self.interaction = Interaction(self.particles, self.grid, self.prm, real, serial, symmetric,
+                                       list_radius=2.0 * settings.h + self.skin if self.skin > 0.0 else 0.0)
         self.interaction.allocate_for(self.models)
         self._serial = serial
         self.integrator = self._make_integrator(settings["time.integrator"])
@@ -156,7 +159,9 @@ class Solver:
             self.grid.sort()
             self.sorts += 1
             self._sorted_at, self._drift = (shift, self.particles.restores), 0.0
-        self.interaction.evaluate(self.models)
+            self.interaction.evaluate(self.models)  # traverses the cells, and lists the pairs where it can
+        else:  # a pair within 2h now was within 2h + skin at the last traversal, in neighbouring cells
+            self.interaction.evaluate(self.models, listed=self.interaction.has_list)
 
     def _cells_hold(self, shift: float) -> bool:
         """Whether every pair within 2h still lies in neighbouring cells of the last sort.
