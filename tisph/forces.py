@@ -76,10 +76,15 @@ class RuntimeParams:
     def __init__(self, real):
         for name in self.NAMES:
             setattr(self, name, ti.field(real, ()))
+        # 1/h, set with h: the kernels read it from memory, so that fast math cannot turn the
+        # pair loop's products by 1/h^4 back into a division per pair (it did: one of three)
+        self.inv_h = ti.field(real, ())
 
     def set(self, **values: float) -> None:
         for name, value in values.items():
             getattr(self, name)[None] = value
+        if "h" in values:
+            self.inv_h[None] = 1.0 / values["h"]
 
     def get(self, name: str) -> float:
         return float(getattr(self, name)[None])
@@ -265,10 +270,9 @@ class Interaction:
         """The numbers every pair needs, read once per particle: the pair loops store to fields,
         so the compiler would otherwise reload them (and redo the divisions) for every pair."""
         prm = self.prm
-        h = prm.h[None]
-        inv_h = 1.0 / h
+        h, inv_h = prm.h[None], prm.inv_h[None]
         return ti.Vector([h, prm.m[None], prm.eta2[None], inv_h,
-                          kernels.normalisation(models.kernel, h) * inv_h * inv_h, 4.0 * h * h,
+                          kernels.normalisation_from_inv_h(models.kernel, inv_h) * inv_h * inv_h, 4.0 * h * h,
                           prm.alpha[None], prm.alpha_bound[None], prm.nu[None], prm.delta[None] * h])
 
     @ti.func

@@ -17,15 +17,19 @@ CUBIC = 1
 BY_NAME = {"wendland": WENDLAND, "cubic": CUBIC}
 
 
+ALPHA_H2 = {WENDLAND: 7.0 / (4.0 * math.pi), CUBIC: 10.0 / (7.0 * math.pi)}  # alpha_D h^2
+
+
 @ti.func
 def normalisation(kernel: ti.template(), h):
     """alpha_D of the kernel in 2-D."""
-    a = 0.0
-    if ti.static(kernel == WENDLAND):
-        a = 7.0 / (4.0 * math.pi * h * h)
-    else:
-        a = 10.0 / (7.0 * math.pi * h * h)
-    return a
+    return ti.static(ALPHA_H2[kernel]) / (h * h)
+
+
+@ti.func
+def normalisation_from_inv_h(kernel: ti.template(), inv_h):
+    """alpha_D from 1/h, without a division (the pair loops' constants)."""
+    return ti.static(ALPHA_H2[kernel]) * inv_h * inv_h
 
 
 @ti.func
