@@ -41,7 +41,7 @@ ARTIFICIAL, LAMINAR = 0, 1
 VISCOSITY = {"artificial": ARTIFICIAL, "laminar": LAMINAR}
 NO_DIFFUSION, MOLTENI, FOURTAKAS = 0, 1, 2
 CPU_MIN_BLOCK = 512  # the fewest iterations of a range-for Taichi (1.7) gives one CPU thread
-MAX_NEIGHBOURS = 24  # listed partners a particle (half stencil within 2h + skin: ~9 on average, 18 the most seen)
+MAX_NEIGHBOURS = 24  # listed partners a particle (half stencil within 2h + skin: 8-10 on average, 19 the most seen)
 MAX_OFFSET = 32767  # a listed partner is stored as b - a in 16 bits
 DIFFUSION = {"none": NO_DIFFUSION, "molteni": MOLTENI, "fourtakas": FOURTAKAS}
 
