@@ -71,18 +71,17 @@ def load(run_dir: Path, refine: bool):
 
 
 def time_steps(solver, steps: int) -> tuple[float, float]:
-    """(seconds a step, sorts a step)."""
+    """(seconds a step, sorts a step), after one step to leave the loaded state."""
     import taichi as ti
+
+    from tisph.bench import timed_steps
 
     solver.step()
     sorts = solver.sorts
-    ti.sync()
-    t0 = time.perf_counter()
-    for _ in range(steps):
-        if not solver.step():
-            raise SystemExit(f"developed_flow: {solver.reason}")
-    ti.sync()
-    return (time.perf_counter() - t0) / steps, (solver.sorts - sorts) / steps
+    seconds, taken, _ = timed_steps(solver, steps, ti.sync)
+    if taken < steps:
+        raise SystemExit(f"developed_flow: {solver.reason}")
+    return seconds / taken, (solver.sorts - sorts) / taken
 
 
 def time_evaluations(solver, repeats: int = 8, calls: int = 20) -> dict[str, float]:

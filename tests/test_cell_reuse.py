@@ -60,6 +60,8 @@ def test_the_listed_pairs_give_the_forces_of_the_cells(shaken):
     the order the cells give them, so the sums agree to round-off (the two loops compile to
     different instructions under fast math); one pair missed or doubled would be ~1e-2."""
     solver = Solver(shaken())
+    with pytest.raises(ValueError, match="no neighbour list"):  # none before the first traversal
+        solver.interaction.evaluate(solver.models, listed=True)
     for _ in range(20):
         assert solver.step()
     it, ps = solver.interaction, solver.particles

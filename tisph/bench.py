@@ -80,7 +80,7 @@ def _timed(fn, repeats: int, sync) -> float:
     return (time.perf_counter() - t0) / repeats
 
 
-def _steps(solver, n: int, sync) -> tuple[float, int, float]:
+def timed_steps(solver, n: int, sync) -> tuple[float, int, float]:
     """Take up to n steps; (seconds, steps taken, simulated time covered)."""
     sync()
     t0, sim0, steps0 = time.perf_counter(), solver.t, solver.steps
@@ -108,12 +108,12 @@ def bench_one(scene: str, dp: float, steps: int, arch: str = "cpu", precision: s
     t0 = time.perf_counter()
     solver.warm_up()
     compile_s = time.perf_counter() - t0
-    _steps(solver, SETTLE_STEPS, ti.sync)
+    timed_steps(solver, SETTLE_STEPS, ti.sync)
     sorts = solver.sorts
-    step_s, taken, sim = _steps(solver, steps, ti.sync)
+    step_s, taken, sim = timed_steps(solver, steps, ti.sync)
     sorts = solver.sorts - sorts  # a sort serves steps while the particles stay within the cells' skin
     with PhaseTimer(solver, ti.sync) as timer:
-        split_s, split_taken, _ = _steps(solver, steps, ti.sync)
+        split_s, split_taken, _ = timed_steps(solver, steps, ti.sync)
     if solver.status != "ok" or taken == 0 or split_taken == 0:
         raise ConfigError(f"dp = {dp:g}: the run went unstable while benchmarking: {solver.reason}")
     per_step = {k: v / split_taken for k, v in timer.seconds.items()}
