@@ -107,12 +107,13 @@ class Interaction:
     0.1-0.4 ms on a 2-core VM (as much as the pairs of 5,000 particles), so the symmetric
     evaluation is one parallel loop: its worker slots take the columns of phase 0 from a
     counter (each also computes the equation of state of its columns and clears their
-    sums), wait until every phase-0 column is done, then take the columns of phase 1
-    (each also finishing the particles no later task writes: body force, time-step
-    reductions).  Taichi gives each CPU thread a block of at least 512 iterations, so
-    there are 512 slots per thread, and a slot that finds the counter spent does nothing.
-    A slot waits only once its queue is empty, when every column taken is being run:
-    it cannot deadlock, on one thread or many.
+    sums), then take the columns of phase 1 (each also finishing the particles no later
+    task writes: body force, time-step reductions).  A phase-1 column waits only for its
+    two phase-0 neighbours, not for the whole phase: a barrier there kept 8-15% of the
+    threads' time spinning.  Taichi gives each CPU thread a block of at least 512
+    iterations, so there are 512 slots per thread, and a slot that finds the counter
+    spent does nothing.  A slot waits only once the phase-0 queue is empty, when every
+    phase-0 column is taken and being run: it cannot deadlock, on one thread or many.
 
     The neighbour list (symmetric pass, `list_radius` > 0): an evaluation that traverses
     the cells also lists each particle's partners of the half stencil within `list_radius`
@@ -145,7 +146,9 @@ class Interaction:
             if impl.current_cfg().arch != ti.cpu:
                 raise ValueError("the symmetric pair pass runs on CPU only (its phases wait on each other)")
             self.next_column = ti.field(ti.i32, 2)  # the two phases' queues
-            self.columns_done = ti.field(ti.i32, ())  # phase-0 columns finished
+            # the evaluation in which each phase-0 column was last finished (a count of evaluations)
+            self.evaluation = ti.field(ti.i32, ())
+            self.column_done = ti.field(ti.i32, grid.ncx)
             self.worker_slots = CPU_MIN_BLOCK * max(1, impl.current_cfg().cpu_max_num_threads)
         self.listing = symmetric and list_radius > 0.0
         self.list_radius2 = list_radius * list_radius
@@ -199,7 +202,7 @@ class Interaction:
         if ti.static(self.symmetric):
             for phase in ti.static(range(2)):
                 self.next_column[phase] = 0
-            self.columns_done[None] = 0
+            self.evaluation[None] += 1
             if ti.static(self.listing and not listed):
                 self.list_overflow[None] = 0
             ti.loop_config(serialize=self.serial)
@@ -322,13 +325,17 @@ class Interaction:
     # -- the symmetric pass (CPU) -----------------------------------------------
     @ti.func
     def _worker(self, models: ti.template(), prepare: ti.template(), listed: ti.template()):
-        """One worker slot: phase-0 columns while any is left, the wait, then phase-1 columns.
+        """One worker slot: phase-0 columns while any is left, then phase-1 columns.
 
-        `prepare`: phase-0 column ix first computes the equation of state of columns ix and
-        ix + 1 (the only ones its pairs read) and clears their sums.  `listed`: the pairs come
-        from the neighbour list.  The phases are a loop, not unrolled, so that the pair code
+        A phase-1 column ix waits only for the phase-0 columns ix - 1 and ix + 1, the only
+        tasks that write columns ix and ix + 1 before it; they were all taken before any
+        phase-1 column was, so the wait ends, on one thread or many.  `prepare`: phase-0
+        column ix first computes the equation of state of columns ix and ix + 1 (the only
+        ones its pairs read) and clears their sums.  `listed`: the pairs come from the
+        neighbour list.  The phases are a loop, not unrolled, so that the pair code
         compiles once.
         """
+        evaluation = self.evaluation[None]
         for phase in range(2):
             n_columns = self.columns[0] if phase == 0 else self.columns[1]
             column = ti.atomic_add(self.next_column[phase], 1)
@@ -338,16 +345,23 @@ class Interaction:
                     if phase == 0:
                         self._prepare_column(models, ix)
                         self._prepare_column(models, self._right_of(ix))
+                if phase == 1:
+                    self._wait_for_column(ix - 1, evaluation)
+                    self._wait_for_column(self._right_of(ix), evaluation)
                 self._column(models, ix, listed)
                 if phase == 0:
-                    ti.atomic_add(self.columns_done[None], 1)
+                    ti.atomic_max(self.column_done[ix], evaluation)  # an atomic write: after the pairs
                 else:  # columns ix and ix + 1 are complete: every task that writes them has run
                     self._finish_column(ix)
                     self._finish_column(self._right_of(ix))
                 column = ti.atomic_add(self.next_column[phase], 1)
-            if phase == 0:
-                while ti.atomic_add(self.columns_done[None], 0) < n_columns:  # an atomic read: never hoisted
-                    pass
+
+    @ti.func
+    def _wait_for_column(self, ix, evaluation):
+        """Wait until phase-0 column ix is done in this evaluation, if there is one (not past the last)."""
+        if ix >= self.first_column and ix < self.first_column + 2 * self.columns[0]:
+            while ti.atomic_add(self.column_done[ix], 0) < evaluation:  # an atomic read: never hoisted
+                pass
 
     @ti.func
     def _right_of(self, ix):
