@@ -153,11 +153,12 @@ class Interaction:
         self.listing = symmetric and list_radius > 0.0
         self.list_radius2 = list_radius * list_radius
         self.max_neighbours, self.max_offset = MAX_NEIGHBOURS, MAX_OFFSET  # read here: tests lower them
-        self.neighbours = self.neighbour_count = None
+        self.neighbours = self.neighbour_count = self.wall_neighbour_count = None
         self.has_list = False  # the last traversal listed every pair within list_radius
         if self.listing:  # a particle's partners as b - a; more than max_neighbours overflow
             self.neighbours = ti.field(ti.i16, (ps.n, self.max_neighbours))
-            self.neighbour_count = ti.field(ti.i32, ps.n)
+            self.neighbour_count = ti.field(ti.i32, ps.n)  # fluid partners, in the slots from the first
+            self.wall_neighbour_count = ti.field(ti.i32, ps.n)  # wall partners, in the slots from the last
             self.list_overflow = ti.field(ti.i32, ())  # the last traversal could not list every pair
 
     def allocate_for(self, models: Models) -> None:
@@ -169,8 +170,8 @@ class Interaction:
         """Memory of the fields beyond the particles': the turbulence stress, the symmetric pass' buffer."""
         from .particles import field_bytes
 
-        return sum(field_bytes(f) for f in (self.tau, self.visc_dt, self.neighbours, self.neighbour_count)
-                   if f is not None)
+        return sum(field_bytes(f) for f in (self.tau, self.visc_dt, self.neighbours, self.neighbour_count,
+                                            self.wall_neighbour_count) if f is not None)
 
     def evaluate(self, models: Models, listed: bool = False) -> None:
         """The fused pass.  `listed`: visit the pairs the last traversal listed, not the cells
@@ -421,7 +422,7 @@ class Interaction:
                     self._listed_pairs_of(models, consts, a, xa, va, pa, fluid_a, tau_a)
                 else:
                     n = self._pairs_of(models, consts, a, xa, va, pa, fluid_a, tau_a, a + 1, grid.start[c + 1],
-                                       0.0, 0)
+                                       0.0, ti.Vector([0, 0]))
                     above = c + ncx
                     n = self._pairs_of(models, consts, a, xa, va, pa, fluid_a, tau_a, grid.start[above],
                                        grid.start[above + 1], 0.0, n)
@@ -430,48 +431,64 @@ class Interaction:
                         n = self._pairs_of(models, consts, a, xa, va, pa, fluid_a, tau_a, grid.start[right],
                                            grid.start[right + 1], shift, n)
                     if ti.static(self.listing):
-                        self.neighbour_count[a] = n
+                        self.neighbour_count[a], self.wall_neighbour_count[a] = n[0], n[1]
 
     @ti.func
     def _pairs_of(self, models: ti.template(), consts, a, xa, va, pa, fluid_a, tau_a, b0, b1, shift, n_listed):
         """Particle a (rho, p, c, 1/rho in `pa`) with particles b0..b1 - 1, each pair written to both.
 
-        Where there is a list, the partners within `list_radius` go into a's slots from
-        `n_listed` on; returns the new count."""
+        Where there is a list, the partners within `list_radius` go into a's slots: fluid ones
+        from the first slot on, walls from the last slot down; `n_listed` counts (fluid,
+        walls) so far, and the new counts are returned."""
         ps = self.ps
         support2 = consts[5]
         for b in range(b0, b1):
             r = self.grid.separation(xa, ps.state.x[b], shift)
             r2 = r.dot(r)
+            fluid_b = ps.state.kind[b] == FLUID
             if ti.static(self.listing):
-                if r2 < self.list_radius2 and (fluid_a or ps.state.kind[b] == FLUID):
+                if r2 < self.list_radius2 and (fluid_a or fluid_b):
                     offset = b - a
-                    if n_listed < self.max_neighbours and ti.abs(offset) <= self.max_offset:
-                        self.neighbours[a, n_listed] = ti.cast(offset, ti.i16)
+                    if n_listed.sum() < self.max_neighbours and ti.abs(offset) <= self.max_offset:
+                        slot = n_listed[0] if fluid_b else self.max_neighbours - 1 - n_listed[1]
+                        self.neighbours[a, slot] = ti.cast(offset, ti.i16)
                     else:
                         self.list_overflow[None] = 1  # every writer writes 1: no atomic needed
-                    n_listed += 1
+                    n_listed += ti.Vector([1, 0]) if fluid_b else ti.Vector([0, 1])
             if r2 < support2:
-                self._both(models, consts, a, b, r, r2, va, pa, fluid_a, tau_a)
+                self._both(models, consts, a, b, r, r2, va, pa, fluid_a, fluid_b, tau_a)
         return n_listed
 
     @ti.func
     def _listed_pairs_of(self, models: ti.template(), consts, a, xa, va, pa, fluid_a, tau_a):
-        """`_pairs_of` over a's listed partners (never across a periodic x: no list there)."""
+        """`_pairs_of` over a's listed partners (never across a periodic x: no list there).
+
+        The kinds of the pair are constants in each loop (fluid-fluid, fluid-wall,
+        wall-fluid), so that the compiler drops the branches on them."""
+        if fluid_a:
+            self._listed_run(models, consts, a, xa, va, pa, True, True, tau_a, 0, 1, self.neighbour_count[a])
+            self._listed_run(models, consts, a, xa, va, pa, True, False, tau_a, self.max_neighbours - 1, -1,
+                             self.wall_neighbour_count[a])
+        else:
+            self._listed_run(models, consts, a, xa, va, pa, False, True, tau_a, 0, 1, self.neighbour_count[a])
+
+    @ti.func
+    def _listed_run(self, models: ti.template(), consts, a, xa, va, pa, fluid_a, fluid_b, tau_a, first, step,
+                    count):
+        """The listed partners of a in slots first, first + step, ... (`count` of them)."""
         ps = self.ps
         support2 = consts[5]
-        for slot in range(self.neighbour_count[a]):
-            b = a + ti.cast(self.neighbours[a, slot], ti.i32)
+        for n in range(count):
+            b = a + ti.cast(self.neighbours[a, first + step * n], ti.i32)
             r = xa - ps.state.x[b]
             r2 = r.dot(r)
             if r2 < support2:
-                self._both(models, consts, a, b, r, r2, va, pa, fluid_a, tau_a)
+                self._both(models, consts, a, b, r, r2, va, pa, fluid_a, fluid_b, tau_a)
 
     @ti.func
-    def _both(self, models: ti.template(), consts, a, b, r, r2, va, pa, fluid_a, tau_a):
-        """The pair (a, b) inside the support, a or b fluid, written to both particles."""
+    def _both(self, models: ti.template(), consts, a, b, r, r2, va, pa, fluid_a, fluid_b, tau_a):
+        """The pair (a, b) inside the support, written to both particles if a or b is fluid."""
         ps = self.ps
-        fluid_b = ps.state.kind[b] == FLUID
         if fluid_a or fluid_b:
             mom, cont, flux_a, flux_b, abs_mu = self._pair(models, consts, b, r, r2, fluid_a, fluid_b, va,
                                                            pa[0], pa[1], pa[2], pa[3], tau_a)
