@@ -46,6 +46,13 @@ MAX_OFFSET = 32767  # a listed partner is stored as b - a in 16 bits
 DIFFUSION = {"none": NO_DIFFUSION, "molteni": MOLTENI, "fourtakas": FOURTAKAS}
 
 
+@ti.func
+def _larger(x, y):
+    """max(x, y) as one x86 maxsd: ti.max also orders NaNs, which costs two more instructions
+    a call in the pair loop (a NaN here has already failed the run)."""
+    return ti.select(x > y, x, y)
+
+
 @dataclass(frozen=True)
 class Models:
     """Compile-time model switches (hashable: each combination compiles once)."""
@@ -496,10 +503,10 @@ class Interaction:
             ps.drho[b] = ps.drho[b] + cont - flux_b * pa[3]
             if fluid_a:
                 ps.acc[a] = ps.acc[a] + mom
-                self.visc_dt[a] = ti.max(self.visc_dt[a], abs_mu)
+                self.visc_dt[a] = _larger(abs_mu, self.visc_dt[a])
             if fluid_b:
                 ps.acc[b] = ps.acc[b] - mom
-                self.visc_dt[b] = ti.max(self.visc_dt[b], abs_mu)
+                self.visc_dt[b] = _larger(abs_mu, self.visc_dt[b])
 
     # -- the gather pass (GPUs) -----------------------------------------------
     @ti.func
