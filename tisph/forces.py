@@ -128,7 +128,9 @@ class Interaction:
     solver asks for it while the cells of the last sort hold, which bounds the drift of
     every pair by the skin: no pair can have come within 2h unlisted.  In a developed flow
     a third of the ~30 candidates a particle tests in the cells lie inside 2h, in no order
-    the CPU can predict; the list removes those tests.
+    the CPU can predict; the list removes those tests.  A particle's fluid partners fill its
+    slots from the first, its wall partners from the last, so that each listed loop knows
+    the kinds of its pairs at compile time.
     """
 
     def __init__(self, ps, grid, prm: RuntimeParams, real, serial: bool = False, symmetric: bool = False,
@@ -153,7 +155,8 @@ class Interaction:
             if impl.current_cfg().arch != ti.cpu:
                 raise ValueError("the symmetric pair pass runs on CPU only (its phases wait on each other)")
             self.next_column = ti.field(ti.i32, 2)  # the two phases' queues
-            # the evaluation in which each phase-0 column was last finished (a count of evaluations)
+            # evaluations so far, and how many times each phase-0 column has been finished: equal
+            # once it is done in this evaluation (compared for equality, so a wrap-around is harmless)
             self.evaluation = ti.field(ti.i32, ())
             self.column_done = ti.field(ti.i32, grid.ncx)
             self.worker_slots = CPU_MIN_BLOCK * max(1, impl.current_cfg().cpu_max_num_threads)
@@ -358,7 +361,7 @@ class Interaction:
                     self._wait_for_column(self._right_of(ix), evaluation)
                 self._column(models, ix, listed)
                 if phase == 0:
-                    ti.atomic_max(self.column_done[ix], evaluation)  # an atomic write: after the pairs
+                    ti.atomic_add(self.column_done[ix], 1)  # atomic: not moved before the pairs' stores
                 else:  # columns ix and ix + 1 are complete: every task that writes them has run
                     self._finish_column(ix)
                     self._finish_column(self._right_of(ix))
@@ -368,7 +371,7 @@ class Interaction:
     def _wait_for_column(self, ix, evaluation):
         """Wait until phase-0 column ix is done in this evaluation, if there is one (not past the last)."""
         if ix >= self.first_column and ix < self.first_column + 2 * self.columns[0]:
-            while ti.atomic_add(self.column_done[ix], 0) < evaluation:  # an atomic read: never hoisted
+            while ti.atomic_add(self.column_done[ix], 0) != evaluation:  # an atomic read: never hoisted
                 pass
 
     @ti.func
