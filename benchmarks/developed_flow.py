@@ -121,7 +121,7 @@ def main(argv=None) -> int:
     evals = time_evaluations(solver)
     print("one evaluation: " + ", ".join(f"{name} {ms:.2f} ms" for name, ms in evals.items()))
     if solver.interaction.neighbour_count is not None:
-        count = solver.interaction.neighbour_count.to_numpy() + solver.interaction.wall_neighbour_count.to_numpy()
+        count = sum(solver.interaction.listed_partners())
         print(f"listed partners a particle (half stencil within 2h + skin): mean {count.mean():.1f}, "
               f"max {count.max()}")
     return 0

@@ -66,8 +66,10 @@ def test_the_listed_pairs_give_the_forces_of_the_cells(shaken):
         assert solver.step()
     it, ps = solver.interaction, solver.particles
     assert it.has_list and solver._cells_hold(solver.tank_x())
-    count = it.neighbour_count.to_numpy() + it.wall_neighbour_count.to_numpy()
+    fluid, walls = it.listed_partners()
+    count = fluid + walls
     assert 0 < count.mean() <= count.max() <= forces.MAX_NEIGHBOURS
+    assert walls.sum() > 0  # the fluid-wall loop has pairs to visit
     sums = []
     for listed in (True, False):
         it.evaluate(solver.models, listed=listed)

@@ -183,6 +183,10 @@ class Interaction:
         return sum(field_bytes(f) for f in (self.tau, self.visc_dt, self.neighbours, self.neighbour_count,
                                             self.wall_neighbour_count) if f is not None)
 
+    def listed_partners(self):
+        """(fluid partners, wall partners) of each particle in the last list, as arrays."""
+        return self.neighbour_count.to_numpy(), self.wall_neighbour_count.to_numpy()
+
     def evaluate(self, models: Models, listed: bool = False) -> None:
         """The fused pass.  `listed`: visit the pairs the last traversal listed, not the cells
         (the caller vouches that they still hold: see the class docstring)."""
