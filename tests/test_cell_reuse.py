@@ -7,7 +7,8 @@ the tank; while twice the larger fits in the skin every pair within 2h still lie
 neighbouring cells.  Otherwise, or after a restore or an exclusion, it sorts.
 
 The evaluation that traverses the cells also lists each particle's partners within
-2h + skin; while the cells hold, evaluations visit only the listed pairs.
+2h + skin; while the cells hold, evaluations visit only the listed pairs, each particle
+gathering over its own (a loop LLVM vectorizes).
 """
 import numpy as np
 import pytest
@@ -77,6 +78,41 @@ def test_the_listed_pairs_give_the_forces_of_the_cells(shaken):
     for from_list, from_cells in zip(*sums):
         np.testing.assert_allclose(from_list, from_cells, rtol=1e-12, atol=1e-12 * np.abs(from_cells).max())
     assert np.abs(sums[0][0]).max() > 0.0
+
+
+def test_the_list_holds_every_pair_within_its_radius_from_both_sides(shaken):
+    """Right after a traversal, each particle's listed partners are exactly the particles within
+    2h + skin (walls list no walls): every pair from both of its sides, none missed and none
+    twice, fluid partners in the first slots and walls in the last; a fluid particle's fluid
+    partners are padded with itself to a multiple of LANES, for the vectorized loop."""
+    solver = Solver(shaken())
+    for _ in range(20):
+        assert solver.step()
+    it, ps = solver.interaction, solver.particles
+    it.evaluate(solver.models)  # a traversal at this state lists its pairs
+    assert it.has_list
+    x, kind, cell = ps.state.x.to_numpy(), ps.state.kind.to_numpy(), ps.cell.to_numpy()
+    offsets = it.neighbours.to_numpy().astype(int)
+    n_fluid, n_walls = it.neighbour_count.to_numpy(), it.wall_neighbour_count.to_numpy()
+    fluid, active = kind == FLUID, cell != solver.grid.out
+    r2 = np.sum((x[:, None, :] - x[None, :, :]) ** 2, axis=-1)
+    expected = ((r2 < it.list_radius2) & ~np.eye(len(x), dtype=bool) & (fluid[:, None] | fluid[None, :])
+                & active[:, None] & active[None, :])
+    slots = it.max_neighbours
+    padded = 0
+    for a in range(len(x)):
+        first = offsets[a, :n_fluid[a]]
+        fluid_partners = a + first[first != 0]
+        wall_partners = a + offsets[a, slots - n_walls[a]:]
+        listed = np.sort(np.concatenate([fluid_partners, wall_partners]))
+        np.testing.assert_array_equal(listed, np.nonzero(expected[a])[0])
+        assert fluid[fluid_partners].all() and not fluid[wall_partners].any()
+        if fluid[a]:
+            assert n_fluid[a] % forces.LANES == 0 or n_fluid[a] + n_walls[a] == slots
+            padded += np.count_nonzero(first == 0)
+    assert padded > 0 and expected.sum() > 0
+    listed_fluid, listed_walls = it.listed_partners()  # the counts without the padding
+    np.testing.assert_array_equal(listed_fluid + listed_walls, expected.sum(axis=1))
 
 
 def test_the_cells_hold_while_the_drift_fits_in_the_skin(shaken):

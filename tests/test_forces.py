@@ -68,10 +68,11 @@ def reference_rates(x, v, rho, kind, s, mass):
     {"physics": {"visco_bound_factor": 0.5, "alpha": 0.1}},
     {"physics": {"viscosity": "laminar", "nu": 1e-3, "visco_bound_factor": 0.5, "density_diffusion": "fourtakas"}},
     {"physics": {"density_diffusion": "none"}},
-], ids=["thesis", "wall-viscosity", "laminar-fourtakas", "no-diffusion"])
+    {"physics": {"gamma": 7.5}},
+], ids=["thesis", "wall-viscosity", "laminar-fourtakas", "no-diffusion", "gamma-7.5"])
 def test_force_pass_matches_the_plain_transcription(small_settings, extra, parallel, symmetric):
     """Both pair passes (symmetric on CPU, gather on GPUs), each in its one-thread and
-    multi-thread compilation."""
+    multi-thread compilation, and on CPU the listed pass that follows a traversal."""
     s = small_settings(motion={"type": "sinusoid", "amplitude": 0.02, "period": 0.3}, **extra)
     solver = Solver(s, parallel=parallel, symmetric=symmetric)
     for _ in range(300):  # a disordered, moving state
@@ -82,10 +83,15 @@ def test_force_pass_matches_the_plain_transcription(small_settings, extra, paral
     order = np.argsort(d["pid"])
     x, v, rho, kind = (d[k][order] for k in ("x", "v", "rho", "kind"))
     assert np.abs(v[kind == FLUID]).max() > 0.01
-    acc, drho = ps.acc.to_numpy()[order], ps.drho.to_numpy()[order]
     ref_acc, ref_drho = reference_rates(x, v, rho, kind, s, solver.initial.mass(s["physics.rho0"]))
-    np.testing.assert_allclose(acc, ref_acc, rtol=1e-9, atol=1e-9 * np.abs(ref_acc).max())
-    np.testing.assert_allclose(drho, ref_drho, rtol=1e-9, atol=1e-9 * np.abs(ref_drho).max())
+    passes = [False, True] if symmetric else [False]
+    for listed in passes:  # the traversal of measure(), then its list at the same state
+        if listed:
+            assert solver.interaction.has_list
+            solver.interaction.evaluate(solver.models, listed=True)
+        acc, drho = ps.acc.to_numpy()[order], ps.drho.to_numpy()[order]
+        np.testing.assert_allclose(acc, ref_acc, rtol=1e-9, atol=1e-9 * np.abs(ref_acc).max())
+        np.testing.assert_allclose(drho, ref_drho, rtol=1e-9, atol=1e-9 * np.abs(ref_drho).max())
 
 
 def test_fourtakas_removes_the_hydrostatic_bias_of_molteni(small_settings):
@@ -141,6 +147,10 @@ def test_turbulence_term_matches_the_plain_transcription(small_settings, model, 
         solver.step()
     solver.measure()
     with_model = solver.particles.acc.to_numpy()
+    if symmetric:  # the CPU's listed pass at the same state, which has its own stress loop
+        solver.interaction.evaluate(solver.models, listed=True)
+        np.testing.assert_allclose(solver.particles.acc.to_numpy(), with_model, rtol=1e-12,
+                                   atol=1e-12 * np.abs(with_model).max())
     solver.set_models(turbulence="none")
     solver.measure()  # the same state without the model
     without = solver.particles.acc.to_numpy()

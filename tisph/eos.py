@@ -14,28 +14,28 @@ BY_NAME = {"tait": TAIT, "linear": LINEAR}
 
 
 @ti.func
-def _power(x, gamma, gamma_is_7: ti.template()):
-    result = 0.0
-    if ti.static(gamma_is_7):
-        x2 = x * x
-        result = x2 * x2 * x2 * x  # x^7 without pow(): the usual water case
-    else:
-        result = ti.pow(x, gamma)
-    return result
+def pressure_and_sound(eos: ti.template(), gamma_is_7: ti.template(), rho, rho0, c0, gamma):
+    """(P, c) at density rho."""
+    return pressure_and_sound_of_ratio(eos, gamma_is_7, rho / rho0, rho0, c0, gamma)
 
 
 @ti.func
-def pressure_and_sound(eos: ti.template(), gamma_is_7: ti.template(), rho, rho0, c0, gamma):
-    """(P, c) at density rho."""
+def pressure_and_sound_of_ratio(eos: ti.template(), gamma_is_7: ti.template(), x, rho0, c0, gamma):
+    """(P, c) at density rho = x rho0: for gamma = 7 with neither division nor root, so that
+    the CPU's listed pair loop can afford it for every partner."""
     p, c = 0.0, c0
     if ti.static(eos == TAIT):
-        x = rho / rho0
         b = c0 * c0 * rho0 / gamma
-        xg = _power(x, gamma, gamma_is_7)
-        p = b * (xg - 1.0)
-        c = c0 * ti.sqrt(xg / x)  # c0 x^((gamma-1)/2)
+        if ti.static(gamma_is_7):
+            x3 = x * x * x
+            p = b * (x3 * x3 * x - 1.0)
+            c = c0 * x3  # c0 x^((gamma-1)/2)
+        else:
+            xg = ti.pow(x, gamma)
+            p = b * (xg - 1.0)
+            c = c0 * ti.sqrt(xg / x)
     else:
-        p = c0 * c0 * (rho - rho0)
+        p = c0 * c0 * rho0 * (x - 1.0)
     return p, c
 
 

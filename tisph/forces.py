@@ -28,6 +28,7 @@ recompiles.
 
 from dataclasses import dataclass
 
+import numpy as np
 import taichi as ti
 from taichi.lang import impl
 
@@ -41,8 +42,10 @@ ARTIFICIAL, LAMINAR = 0, 1
 VISCOSITY = {"artificial": ARTIFICIAL, "laminar": LAMINAR}
 NO_DIFFUSION, MOLTENI, FOURTAKAS = 0, 1, 2
 CPU_MIN_BLOCK = 512  # the fewest iterations of a range-for Taichi (1.7) gives one CPU thread
-MAX_NEIGHBOURS = 24  # listed partners a particle (half stencil within 2h + skin: 8-10 on average, 19 the most seen)
+MAX_NEIGHBOURS = 40  # listed partners a particle (within 2h + skin: ~19 on average, 26 the most seen)
 MAX_OFFSET = 32767  # a listed partner is stored as b - a in 16 bits
+LANES = 4  # a fluid particle's fluid partners are padded to a multiple of this (one AVX2 register of f64)
+CHUNK = 256  # particles a worker slot of the listed pass takes at a time
 DIFFUSION = {"none": NO_DIFFUSION, "molteni": MOLTENI, "fourtakas": FOURTAKAS}
 
 
@@ -122,15 +125,19 @@ class Interaction:
     spent does nothing.  A slot waits only once the phase-0 queue is empty, when every
     phase-0 column is taken and being run: it cannot deadlock, on one thread or many.
 
-    The neighbour list (symmetric pass, `list_radius` > 0): an evaluation that traverses
-    the cells also lists each particle's partners of the half stencil within `list_radius`
-    (2h + the cells' skin), and `evaluate(models, listed=True)` then visits only those.  The
-    solver asks for it while the cells of the last sort hold, which bounds the drift of
-    every pair by the skin: no pair can have come within 2h unlisted.  In a developed flow
-    a third of the ~30 candidates a particle tests in the cells lie inside 2h, in no order
-    the CPU can predict; the list removes those tests.  A particle's fluid partners fill its
-    slots from the first, its wall partners from the last, so that each listed loop knows
-    the kinds of its pairs at compile time.
+    The neighbour list (CPU, `list_radius` > 0): an evaluation that traverses the cells
+    also lists each particle's partners within `list_radius` (2h + the cells' skin), and
+    `evaluate(models, listed=True)` then visits only those.  The solver asks for it while the
+    cells of the last sort hold, which bounds the drift of every pair by the skin: no pair
+    can have come within 2h unlisted.  In a developed flow a third of the ~30 candidates a
+    particle tests in the cells lie inside 2h, in no order the CPU can predict; the list
+    removes those tests.  The listed pass is a gather (every pair twice, once from each
+    side), because a loop that writes only to its own particle is one LLVM vectorizes: four
+    partners at a time in AVX2, with the equation of state of each partner computed in the
+    loop rather than loaded.  A particle's fluid partners fill its slots from the first,
+    padded with itself (r = 0, masked out) to a multiple of `LANES`, and its wall partners
+    fill them from the last, so that each listed loop knows the kinds of its pairs at
+    compile time.
     """
 
     def __init__(self, ps, grid, prm: RuntimeParams, real, serial: bool = False, symmetric: bool = False,
@@ -139,6 +146,7 @@ class Interaction:
         self.serial = serial
         self.symmetric = symmetric
         self.real = real
+        self.real_bits = ti.i64 if real == ti.f64 else ti.i32  # an integer type as wide as `real`
         self.acc_max = ti.field(real, ())
         self.dt_cv_min = ti.field(real, ())
         self.v_max = ti.field(real, ())  # max |v| of the fluid: how far it can move in a stage
@@ -161,15 +169,17 @@ class Interaction:
             self.column_done = ti.field(ti.i32, grid.ncx)
             self.worker_slots = CPU_MIN_BLOCK * max(1, impl.current_cfg().cpu_max_num_threads)
         self.listing = symmetric and list_radius > 0.0
+        assert not (self.listing and grid.periodic), "a periodic x has no neighbour list (no skin)"
         self.list_radius2 = list_radius * list_radius
         self.max_neighbours, self.max_offset = MAX_NEIGHBOURS, MAX_OFFSET  # read here: tests lower them
         self.neighbours = self.neighbour_count = self.wall_neighbour_count = None
         self.has_list = False  # the last traversal listed every pair within list_radius
         if self.listing:  # a particle's partners as b - a; more than max_neighbours overflow
             self.neighbours = ti.field(ti.i16, (ps.n, self.max_neighbours))
-            self.neighbour_count = ti.field(ti.i32, ps.n)  # fluid partners, in the slots from the first
+            self.neighbour_count = ti.field(ti.i32, ps.n)  # fluid partners and padding, in the slots from the first
             self.wall_neighbour_count = ti.field(ti.i32, ps.n)  # wall partners, in the slots from the last
             self.list_overflow = ti.field(ti.i32, ())  # the last traversal could not list every pair
+            self.next_chunk = ti.field(ti.i32, ())  # the listed passes' queue of particle chunks
 
     def allocate_for(self, models: Models) -> None:
         """Allocate what `models` needs beyond the base fields (once; never freed)."""
@@ -184,20 +194,27 @@ class Interaction:
                                             self.wall_neighbour_count) if f is not None)
 
     def listed_partners(self):
-        """(fluid partners, wall partners) of each particle in the last list, as arrays."""
-        return self.neighbour_count.to_numpy(), self.wall_neighbour_count.to_numpy()
+        """(fluid partners, wall partners) of each particle in the last list, as arrays (the
+        padding left out)."""
+        slots = self.neighbours.to_numpy()
+        fluid = self.neighbour_count.to_numpy()
+        padding = ((np.arange(self.max_neighbours)[None, :] < fluid[:, None]) & (slots == 0)).sum(axis=1)
+        return fluid - padding, self.wall_neighbour_count.to_numpy()
 
     def evaluate(self, models: Models, listed: bool = False) -> None:
         """The fused pass.  `listed`: visit the pairs the last traversal listed, not the cells
         (the caller vouches that they still hold: see the class docstring)."""
         if listed and not self.has_list:
             raise ValueError("no neighbour list to visit: the last traversal did not make one")
-        self._evaluate(models, listed)
-        if self.listing and not listed:  # read once a traversal, not every evaluation
+        if listed:
+            self._evaluate_listed(models)
+            return
+        self._evaluate(models)
+        if self.listing:  # read once a traversal, not every evaluation
             self.has_list = self.list_overflow[None] == 0
 
     @ti.kernel
-    def _evaluate(self, models: ti.template(), listed: ti.template()):
+    def _evaluate(self, models: ti.template()):
         ps = self.ps
         self.acc_max[None] = 0.0
         self.dt_cv_min[None] = 1e30
@@ -218,11 +235,14 @@ class Interaction:
             for phase in ti.static(range(2)):
                 self.next_column[phase] = 0
             self.evaluation[None] += 1
-            if ti.static(self.listing and not listed):
+            if ti.static(self.listing):
                 self.list_overflow[None] = 0
+                ti.loop_config(serialize=True)  # ~20 us: no hand-over to the thread pool
+                for a in range(ps.n):
+                    self.neighbour_count[a], self.wall_neighbour_count[a] = 0, 0
             ti.loop_config(serialize=self.serial)
             for _ in range(self.worker_slots):
-                self._worker(models, not turbulent, listed)
+                self._worker(models, not turbulent)
             ti.loop_config(serialize=True)
             for _ in range(1):  # what no phase-1 task finishes: the first column, the particles outside
                 if ti.static(not self.grid.periodic):
@@ -289,39 +309,61 @@ class Interaction:
         so the compiler would otherwise reload them (and redo the divisions) for every pair."""
         prm = self.prm
         h, inv_h = prm.h[None], prm.inv_h[None]
+        rho0 = prm.rho0[None]
         return ti.Vector([h, prm.m[None], prm.eta2[None], inv_h,
                           kernels.normalisation_from_inv_h(models.kernel, inv_h) * inv_h * inv_h, 4.0 * h * h,
-                          prm.alpha[None], prm.alpha_bound[None], prm.nu[None], prm.delta[None] * h])
+                          prm.alpha[None], prm.alpha_bound[None], prm.nu[None], prm.delta[None] * h,
+                          rho0, 1.0 / rho0, prm.c0[None], prm.gamma[None]])
 
     @ti.func
-    def _pair(self, models: ti.template(), consts, b, r, r2, fluid_a, fluid_b, va, rho_a, p_a, c_a, inv_rho_a, tau_a):
-        """The terms of the pair (a, b), r = x_a - x_b inside the support, a or b fluid.
+    def _stored(self, b):
+        """(rho, P, c, 1/rho) of particle b as this evaluation's equation of state stored them."""
+        ps = self.ps
+        return ti.Vector([ps.state.rho[b], ps.p[b], ps.c[b], ps.inv_rho[b]])
+
+    @ti.func
+    def _state_of(self, models: ti.template(), consts, rho, inv_rho):
+        """(rho, P, c, 1/rho) at density rho, computed (the listed pass: cheaper than loading)."""
+        p, c = eos.pressure_and_sound_of_ratio(models.eos, models.gamma_is_7, rho * consts[11], consts[10],
+                                               consts[12], consts[13])
+        return ti.Vector([rho, p, c, inv_rho])
+
+    @ti.func
+    def _reciprocals(self, consts, r2, pa, pb):
+        """(1 / (r^2 + eta^2), 1 / (rho_a + rho_b)) of a pair, by two divisions."""
+        return ti.Vector([1.0 / (r2 + consts[2]), 1.0 / (pa[0] + pb[0])])
+
+    @ti.func
+    def _pair(self, models: ti.template(), consts, b, r, r2, fluid_a, fluid_b, va, vb, pa, pb, recip, tau_a):
+        """The terms of the pair (a, b), r = x_a - x_b inside the support, a or b fluid;
+        `pa`, `pb`: (rho, P, c, 1/rho) of a and b; `recip`: `_reciprocals`.
 
         Returns the momentum term on a (b gets its opposite: every part is antisymmetric),
         the continuity term m v_ab . grad W_ab (the same for both), the diffusion fluxes
         c_a, c_b such that a gets -c_a / rho_b and b gets -c_b / rho_a, and |mu_ab|.
         `consts` holds the numbers of `_constants`.
         """
-        ps, prm = self.ps, self.prm
-        h, m, eta2, inv_h, a_h2 = consts[0], consts[1], consts[2], consts[3], consts[4]
+        prm = self.prm
+        h, m, inv_h, a_h2 = consts[0], consts[1], consts[3], consts[4]
+        rho_a, p_a, c_a, inv_rho_a = pa[0], pa[1], pa[2], pa[3]
         f = kernels.grad_factor_q(models.kernel, ti.sqrt(r2) * inv_h, a_h2)
-        dv = va - ps.state.v[b]
+        dv = va - vb
         dvr = dv.dot(r)
-        inv_r2 = 1.0 / (r2 + eta2)
+        inv_r2, inv_rho_sum = recip[0], recip[1]
         mu = h * dvr * inv_r2
         cont = m * dvr * f
-        rho_b, inv_rho_b = ps.state.rho[b], ps.inv_rho[b]
-        cbar = 0.5 * (c_a + ps.c[b])
+        rho_b, inv_rho_b = pb[0], pb[3]
+        cbar = 0.5 * (c_a + pb[2])
         both = fluid_a and fluid_b
         wall_factor = 1.0 if both else consts[7]
         pi_ab = 0.0
         if ti.static(models.viscosity == ARTIFICIAL):  # only approaching pairs, without a branch:
             # in a developed flow the sign of v_ab . r_ab is a coin toss the CPU mispredicts
             mu_approach = h * ti.min(dvr, 0.0) * inv_r2
-            pi_ab = -2.0 * consts[6] * wall_factor * cbar * mu_approach / (rho_a + rho_b)
-        mom = -(m * (p_a + ps.p[b]) * inv_rho_a * inv_rho_b + m * pi_ab) * f * r
+            pi_ab = -2.0 * consts[6] * wall_factor * cbar * mu_approach * inv_rho_sum
+        mom = -(m * (p_a + pb[1]) * inv_rho_a * inv_rho_b + m * pi_ab) * f * r
         if ti.static(models.viscosity == LAMINAR):
-            mom += 4.0 * m * consts[8] * wall_factor * r2 * f * inv_r2 / (rho_a + rho_b) * dv
+            mom += 4.0 * m * consts[8] * wall_factor * r2 * f * inv_r2 * inv_rho_sum * dv
         if ti.static(models.turbulence != turbulence.NO_TURBULENCE):  # walls carry T = 0
             mom += m * f * turbulence.dot(tau_a + self.tau[b] * inv_rho_b, r)
         flux_a, flux_b = 0.0, 0.0
@@ -339,16 +381,15 @@ class Interaction:
 
     # -- the symmetric pass (CPU) -----------------------------------------------
     @ti.func
-    def _worker(self, models: ti.template(), prepare: ti.template(), listed: ti.template()):
+    def _worker(self, models: ti.template(), prepare: ti.template()):
         """One worker slot: phase-0 columns while any is left, then phase-1 columns.
 
         A phase-1 column ix waits only for the phase-0 columns ix - 1 and ix + 1, the only
         tasks that write columns ix and ix + 1 before it; they were all taken before any
         phase-1 column was, so the wait ends, on one thread or many.  `prepare`: phase-0
         column ix first computes the equation of state of columns ix and ix + 1 (the only
-        ones its pairs read) and clears their sums.  `listed`: the pairs come from the
-        neighbour list.  The phases are a loop, not unrolled, so that the pair code
-        compiles once.
+        ones its pairs read) and clears their sums.  The phases are a loop, not unrolled, so
+        that the pair code compiles once.
         """
         evaluation = self.evaluation[None]
         for phase in range(2):
@@ -363,7 +404,7 @@ class Interaction:
                 if phase == 1:
                     self._wait_for_column(ix - 1, evaluation)
                     self._wait_for_column(self._right_of(ix), evaluation)
-                self._column(models, ix, listed)
+                self._column(models, ix)
                 if phase == 0:
                     ti.atomic_add(self.column_done[ix], 1)  # atomic: not moved before the pairs' stores
                 else:  # columns ix and ix + 1 are complete: every task that writes them has run
@@ -407,14 +448,15 @@ class Interaction:
                 if ps.state.kind[a] == FLUID:
                     acc, shares = self._finished(ps.acc[a], self.visc_dt[a], ps.c[a], ps.state.v[a], body, h)
                     ps.acc[a] = acc
+                    if ti.static(self.listing):
+                        self._pad_list(a)
                     column = ti.Vector([ti.max(column[0], shares[0]), ti.min(column[1], shares[1]),
                                         ti.max(column[2], shares[2])])
         self._reduce(column)
 
     @ti.func
-    def _column(self, models: ti.template(), ix, listed: ti.template()):
-        """Every pair of the half stencil of column ix's particles, from the cells (listing them
-        where there is a list) or from the list."""
+    def _column(self, models: ti.template(), ix):
+        """Every pair of the half stencil of column ix's particles, from the cells."""
         ps, grid = self.ps, self.grid
         ncx = grid.ncx
         consts = self._constants(models)
@@ -425,88 +467,85 @@ class Interaction:
         for iz in range(1, grid.ncz - 1):
             c = iz * ncx + ix
             for a in range(grid.start[c], grid.start[c + 1]):
-                pa = ti.Vector([ps.state.rho[a], ps.p[a], ps.c[a], ps.inv_rho[a]])
+                pa = self._stored(a)
                 tau_a = ti.Vector([0.0, 0.0, 0.0])
                 if ti.static(models.turbulence != turbulence.NO_TURBULENCE):
                     tau_a = self.tau[a] * pa[3]
                 fluid_a = ps.state.kind[a] == FLUID
                 xa, va = ps.state.x[a], ps.state.v[a]
                 # (summing a's terms in registers instead measured slower: 1.4x against 1.5-1.8x)
-                if ti.static(listed):
-                    self._listed_pairs_of(models, consts, a, xa, va, pa, fluid_a, tau_a)
-                else:
-                    n = self._pairs_of(models, consts, a, xa, va, pa, fluid_a, tau_a, a + 1, grid.start[c + 1],
-                                       0.0, ti.Vector([0, 0]))
-                    above = c + ncx
-                    n = self._pairs_of(models, consts, a, xa, va, pa, fluid_a, tau_a, grid.start[above],
-                                       grid.start[above + 1], 0.0, n)
-                    for dz in ti.static(range(-1, 2)):
-                        right = (iz + dz) * ncx + jx
-                        n = self._pairs_of(models, consts, a, xa, va, pa, fluid_a, tau_a, grid.start[right],
-                                           grid.start[right + 1], shift, n)
-                    if ti.static(self.listing):
-                        self.neighbour_count[a], self.wall_neighbour_count[a] = n[0], n[1]
+                self._pairs_of(models, consts, a, xa, va, pa, fluid_a, tau_a, a + 1, grid.start[c + 1], 0.0)
+                above = c + ncx
+                self._pairs_of(models, consts, a, xa, va, pa, fluid_a, tau_a, grid.start[above],
+                               grid.start[above + 1], 0.0)
+                for dz in ti.static(range(-1, 2)):
+                    right = (iz + dz) * ncx + jx
+                    self._pairs_of(models, consts, a, xa, va, pa, fluid_a, tau_a, grid.start[right],
+                                   grid.start[right + 1], shift)
 
     @ti.func
-    def _pairs_of(self, models: ti.template(), consts, a, xa, va, pa, fluid_a, tau_a, b0, b1, shift, n_listed):
-        """Particle a (rho, p, c, 1/rho in `pa`) with particles b0..b1 - 1, each pair written to both.
-
-        Where there is a list, the partners within `list_radius` go into a's slots: fluid ones
-        from the first slot on, walls from the last slot down; `n_listed` counts (fluid,
-        walls) so far, and the new counts are returned."""
+    def _pairs_of(self, models: ti.template(), consts, a, xa, va, pa, fluid_a, tau_a, b0, b1, shift):
+        """Particle a (rho, p, c, 1/rho in `pa`) with particles b0..b1 - 1, each pair written to both."""
         ps = self.ps
         support2 = consts[5]
         for b in range(b0, b1):
             r = self.grid.separation(xa, ps.state.x[b], shift)
             r2 = r.dot(r)
-            fluid_b = ps.state.kind[b] == FLUID
             if ti.static(self.listing):
-                if r2 < self.list_radius2 and (fluid_a or fluid_b):
-                    offset = b - a
-                    if n_listed.sum() < self.max_neighbours and ti.abs(offset) <= self.max_offset:
-                        slot = n_listed[0] if fluid_b else self.max_neighbours - 1 - n_listed[1]
-                        self.neighbours[a, slot] = ti.cast(offset, ti.i16)
-                    else:
-                        self.list_overflow[None] = 1  # every writer writes 1: no atomic needed
-                    n_listed += ti.Vector([1, 0]) if fluid_b else ti.Vector([0, 1])
-            if r2 < support2:
-                self._both(models, consts, a, b, r, r2, va, pa, fluid_a, fluid_b, tau_a)
-        return n_listed
+                if r2 < self.list_radius2:
+                    fluid_b = ps.state.kind[b] == FLUID
+                    if fluid_a or fluid_b:
+                        self._list_both(a, b, fluid_a, fluid_b)
+                    if r2 < support2:
+                        self._both(models, consts, a, b, r, r2, va, pa, fluid_a, fluid_b, tau_a)
+            elif r2 < support2:
+                self._both(models, consts, a, b, r, r2, va, pa, fluid_a, ps.state.kind[b] == FLUID, tau_a)
 
     @ti.func
-    def _listed_pairs_of(self, models: ti.template(), consts, a, xa, va, pa, fluid_a, tau_a):
-        """`_pairs_of` over a's listed partners (never across a periodic x: no list there).
-
-        The kinds of the pair are constants in each loop (fluid-fluid, fluid-wall,
-        wall-fluid), so that the compiler drops the branches on them."""
-        if fluid_a:
-            self._listed_run(models, consts, a, xa, va, pa, True, True, tau_a, 0, 1, self.neighbour_count[a])
-            self._listed_run(models, consts, a, xa, va, pa, True, False, tau_a, self.max_neighbours - 1, -1,
-                             self.wall_neighbour_count[a])
+    def _list_both(self, a, b, fluid_a, fluid_b):
+        """List b as a partner of a and a as one of b (no two tasks of a phase touch the same
+        particle, so plain writes do)."""
+        offset = b - a
+        if ti.abs(offset) <= self.max_offset:
+            self._append(a, offset, fluid_b)
+            self._append(b, -offset, fluid_a)
         else:
-            self._listed_run(models, consts, a, xa, va, pa, False, True, tau_a, 0, 1, self.neighbour_count[a])
+            self.list_overflow[None] = 1  # every writer writes 1: no atomic needed
 
     @ti.func
-    def _listed_run(self, models: ti.template(), consts, a, xa, va, pa, fluid_a, fluid_b, tau_a, first, step,
-                    count):
-        """The listed partners of a in slots first, first + step, ... (`count` of them)."""
-        ps = self.ps
-        support2 = consts[5]
-        for n in range(count):
-            b = a + ti.cast(self.neighbours[a, first + step * n], ti.i32)
-            r = xa - ps.state.x[b]
-            r2 = r.dot(r)
-            if r2 < support2:
-                self._both(models, consts, a, b, r, r2, va, pa, fluid_a, fluid_b, tau_a)
+    def _append(self, i, offset, fluid_partner):
+        """Fluid partners into i's slots from the first, wall partners from the last."""
+        n_fluid, n_walls = self.neighbour_count[i], self.wall_neighbour_count[i]
+        if n_fluid + n_walls < self.max_neighbours:
+            slot = n_fluid if fluid_partner else self.max_neighbours - 1 - n_walls
+            self.neighbours[i, slot] = ti.cast(offset, ti.i16)
+        else:
+            self.list_overflow[None] = 1
+        if fluid_partner:
+            self.neighbour_count[i] = n_fluid + 1
+        else:
+            self.wall_neighbour_count[i] = n_walls + 1
+
+    @ti.func
+    def _pad_list(self, a):
+        """Pad fluid particle a's fluid partners with a itself (r = 0, masked out of the sums) to a
+        multiple of LANES, where the slots allow: the vectorized loop then has no remainder."""
+        n_fluid, n_walls = self.neighbour_count[a], self.wall_neighbour_count[a]
+        while n_fluid % LANES != 0 and n_fluid + n_walls < self.max_neighbours:
+            self.neighbours[a, n_fluid] = ti.cast(0, ti.i16)
+            n_fluid += 1
+        self.neighbour_count[a] = n_fluid
 
     @ti.func
     def _both(self, models: ti.template(), consts, a, b, r, r2, va, pa, fluid_a, fluid_b, tau_a):
         """The pair (a, b) inside the support, written to both particles if a or b is fluid."""
         ps = self.ps
         if fluid_a or fluid_b:
+            pb = self._stored(b)
             mom, cont, flux_a, flux_b, abs_mu = self._pair(models, consts, b, r, r2, fluid_a, fluid_b, va,
-                                                           pa[0], pa[1], pa[2], pa[3], tau_a)
-            ps.drho[a] = ps.drho[a] + cont - flux_a * ps.inv_rho[b]  # plain writes: no atomics
+                                                           ps.state.v[b], pa, pb, self._reciprocals(consts, r2, pa, pb),
+                                                           tau_a)
+            ps.drho[a] = ps.drho[a] + cont - flux_a * pb[3]  # plain writes: no atomics
             ps.drho[b] = ps.drho[b] + cont - flux_b * pa[3]
             if fluid_a:
                 ps.acc[a] = ps.acc[a] + mom
@@ -514,6 +553,114 @@ class Interaction:
             if fluid_b:
                 ps.acc[b] = ps.acc[b] - mom
                 self.visc_dt[b] = _larger(abs_mu, self.visc_dt[b])
+
+    # -- the neighbour list and the listed gather pass (CPU) ----------------------
+    @ti.func
+    def _take_chunk(self):
+        """The next CHUNK particles from the queue, as (begin, end); begin == end once it is spent.
+
+        Taichi splits a CPU range-for over particles into one even share per thread, and the
+        particles, sorted by cell row, cost unevenly (the rows above the water hold only
+        walls): a queue keeps both threads busy."""
+        begin = ti.min(ti.atomic_add(self.next_chunk[None], 1) * CHUNK, self.ps.n)
+        return begin, ti.min(begin + CHUNK, self.ps.n)
+
+    @ti.kernel
+    def _evaluate_listed(self, models: ti.template()):
+        """The fused pass over the listed pairs, each particle gathering its own sums."""
+        ps = self.ps
+        self.acc_max[None] = 0.0
+        self.dt_cv_min[None] = 1e30
+        self.v_max[None] = 0.0
+        self.next_chunk[None] = 0
+        if ti.static(models.turbulence != turbulence.NO_TURBULENCE):  # the stress needs every 1/rho first
+            ti.loop_config(serialize=self.serial)
+            for i in range(ps.n):
+                self._prepare(models, i)
+            ti.loop_config(serialize=self.serial)
+            for a in range(ps.n):
+                tau = ti.Vector([0.0, 0.0, 0.0])
+                if ps.cell[a] != self.grid.out and ps.state.kind[a] == FLUID:
+                    tau = self._stress(models, a, ps.cell[a])
+                self.tau[a] = tau
+        ti.loop_config(serialize=self.serial)
+        for _ in range(self.worker_slots):
+            begin, end = self._take_chunk()
+            while begin < end:
+                for a in range(begin, end):
+                    self._listed_sums(models, a)
+                begin, end = self._take_chunk()
+
+    @ti.func
+    def _listed_sums(self, models: ti.template(), a):
+        """Particle a's acceleration and density rate over its listed partners; it also stores
+        its own equation of state, for the probes and pictures that read P."""
+        ps = self.ps
+        consts = self._constants(models)
+        kind_a = ps.state.kind[a]
+        active = ps.cell[a] != self.grid.out and kind_a != EXCLUDED
+        rho_a = ps.state.rho[a]
+        pa = self._state_of(models, consts, rho_a, 1.0 / rho_a)
+        if active:
+            ps.p[a], ps.c[a], ps.inv_rho[a] = pa[1], pa[2], pa[3]
+        tau_a = ti.Vector([0.0, 0.0, 0.0])
+        if ti.static(models.turbulence != turbulence.NO_TURBULENCE):
+            tau_a = self.tau[a] * pa[3]
+        xa, va = ps.state.x[a], ps.state.v[a]
+        acc = ti.Vector([0.0, 0.0])
+        drho = 0.0
+        if active and kind_a == FLUID:
+            acc, drho, visc_dt = self._listed_run(models, consts, a, xa, va, pa, True, True, tau_a, 0, 1,
+                                                  self.neighbour_count[a])
+            if self.wall_neighbour_count[a] > 0:
+                acc_w, drho_w, visc_w = self._listed_run(models, consts, a, xa, va, pa, True, False, tau_a,
+                                                         self.max_neighbours - 1, -1, self.wall_neighbour_count[a])
+                acc, drho, visc_dt = acc + acc_w, drho + drho_w, ti.max(visc_dt, visc_w)
+            body, h = self._body_and_h()
+            acc, shares = self._finished(acc, visc_dt, pa[2], va, body, h)
+            self._reduce(shares)
+        elif active:
+            _, drho, _ = self._listed_run(models, consts, a, xa, va, pa, False, True, tau_a, 0, 1,
+                                          self.neighbour_count[a])
+        ps.acc[a] = acc
+        ps.drho[a] = drho
+
+    @ti.func
+    def _larger_magnitude(self, x, y):
+        """max(x, y) of x, y >= 0 (or a NaN from abs(), which wins) compared as integers: the bits
+        of such floats order as their values do.  LLVM vectorizes an integer maximum in a loop; a
+        floating-point one it does not, since Taichi's fast math does not promise the absence of NaNs."""
+        return ti.bit_cast(ti.max(ti.bit_cast(x, self.real_bits), ti.bit_cast(y, self.real_bits)), self.real)
+
+    @ti.func
+    def _listed_run(self, models: ti.template(), consts, a, xa, va, pa, fluid_a: ti.template(),
+                    fluid_b: ti.template(), tau_a, first, step, count):
+        """a's sums over its listed partners in slots first, first + step, ... (`count` of them).
+
+        Branch-free, so that LLVM vectorizes it: a partner outside the support, or the
+        padding (a itself, r = 0), is weighted by 0."""
+        ps = self.ps
+        support2 = consts[5]
+        acc = ti.Vector([0.0, 0.0])
+        drho, visc_dt = 0.0, 0.0
+        for n in range(count):
+            b = a + ti.cast(self.neighbours[a, first + step * n], ti.i32)
+            r = xa - ps.state.x[b]
+            r2 = r.dot(r)
+            inside = ti.select(r2 < support2 and r2 > 0.0, 1.0, 0.0)
+            # one division for 1 / rho_b, 1 / (r^2 + eta^2) and 1 / (rho_a + rho_b): the divider is
+            # what bounds this loop once it is vectorized
+            rho_b = ps.state.rho[b]
+            r2_eta, rho_sum = r2 + consts[2], pa[0] + rho_b
+            one = 1.0 / (r2_eta * rho_sum * rho_b)
+            pb = self._state_of(models, consts, rho_b, one * r2_eta * rho_sum)
+            recip = ti.Vector([one * rho_sum * rho_b, one * r2_eta * rho_b])
+            mom, cont, flux_a, _, abs_mu = self._pair(models, consts, b, r, r2, fluid_a, fluid_b, va,
+                                                      ps.state.v[b], pa, pb, recip, tau_a)
+            acc += inside * mom
+            drho += inside * (cont - flux_a * pb[3])
+            visc_dt = self._larger_magnitude(visc_dt, inside * abs_mu)
+        return acc, drho, visc_dt
 
     # -- the gather pass (GPUs) -----------------------------------------------
     @ti.func
@@ -564,11 +711,10 @@ class Interaction:
         ps = self.ps
         consts = self._constants(models)
         support2 = consts[5]
-        xa, va, rho_a, p_a, c_a = ps.state.x[a], ps.state.v[a], ps.state.rho[a], ps.p[a], ps.c[a]
-        inv_rho_a = ps.inv_rho[a]
+        xa, va, pa = ps.state.x[a], ps.state.v[a], self._stored(a)
         tau_a = ti.Vector([0.0, 0.0, 0.0])
         if ti.static(models.turbulence != turbulence.NO_TURBULENCE):
-            tau_a = self.tau[a] * inv_rho_a
+            tau_a = self.tau[a] * pa[3]
         acc = ti.Vector([0.0, 0.0])
         drho, visc_dt = 0.0, 0.0
         ix, iz = ca % self.grid.ncx, ca // self.grid.ncx
@@ -578,12 +724,14 @@ class Interaction:
                 r = self.grid.separation(xa, ps.state.x[b], shift)
                 r2 = r.dot(r)
                 if r2 < support2 and b != a:
+                    pb = self._stored(b)
                     mom, cont, flux_a, _, abs_mu = self._pair(models, consts, b, r, r2, True, ps.state.kind[b] == FLUID,
-                                                              va, rho_a, p_a, c_a, inv_rho_a, tau_a)
+                                                              va, ps.state.v[b], pa, pb,
+                                                              self._reciprocals(consts, r2, pa, pb), tau_a)
                     acc += mom
-                    drho += cont - flux_a * ps.inv_rho[b]
+                    drho += cont - flux_a * pb[3]
                     visc_dt = ti.max(visc_dt, abs_mu)
-        return self._finish(acc, visc_dt, c_a, va), drho
+        return self._finish(acc, visc_dt, pa[2], va), drho
 
     @ti.func
     def _hydrostatic_difference(self, models: ti.template(), z_ab, rho0_g, c0, gamma):
