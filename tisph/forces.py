@@ -585,18 +585,18 @@ class Interaction:
                 self.tau[a] = tau
         ti.loop_config(serialize=self.serial)
         for _ in range(self.worker_slots):
+            consts = self._constants(models)
             begin, end = self._take_chunk()
             while begin < end:
                 for a in range(begin, end):
-                    self._listed_sums(models, a)
+                    self._listed_sums(models, consts, a)
                 begin, end = self._take_chunk()
 
     @ti.func
-    def _listed_sums(self, models: ti.template(), a):
+    def _listed_sums(self, models: ti.template(), consts, a):
         """Particle a's acceleration and density rate over its listed partners; it also stores
         its own equation of state, for the probes and pictures that read P."""
         ps = self.ps
-        consts = self._constants(models)
         kind_a = ps.state.kind[a]
         active = ps.cell[a] != self.grid.out and kind_a != EXCLUDED
         rho_a = ps.state.rho[a]
