@@ -216,21 +216,12 @@ class Interaction:
     @ti.kernel
     def _evaluate(self, models: ti.template()):
         ps = self.ps
-        self.acc_max[None] = 0.0
-        self.dt_cv_min[None] = 1e30
-        self.v_max[None] = 0.0
+        self._clear_reductions()
         turbulent = ti.static(models.turbulence != turbulence.NO_TURBULENCE)
-        if ti.static(not self.symmetric or turbulent):  # the stress pass needs every 1/rho first
-            ti.loop_config(serialize=self.serial)
-            for i in range(ps.n):
-                self._prepare(models, i)
+        if ti.static(not self.symmetric and not turbulent):
+            self._prepare_all(models)
         if ti.static(turbulent):
-            ti.loop_config(serialize=self.serial)
-            for a in range(ps.n):
-                tau = ti.Vector([0.0, 0.0, 0.0])
-                if ps.cell[a] != self.grid.out and ps.state.kind[a] == FLUID:
-                    tau = self._stress(models, a, ps.cell[a])
-                self.tau[a] = tau
+            self._prepare_and_stress(models)
         if ti.static(self.symmetric):
             for phase in ti.static(range(2)):
                 self.next_column[phase] = 0
@@ -262,6 +253,33 @@ class Interaction:
                     drho = self._boundary_sum(models, a, ca)
                 ps.acc[a] = acc
                 ps.drho[a] = drho
+
+    @ti.func
+    def _clear_reductions(self):
+        self.acc_max[None] = 0.0
+        self.dt_cv_min[None] = 1e30
+        self.v_max[None] = 0.0
+
+    @ti.func
+    def _prepare_all(self, models: ti.template()):
+        """`_prepare` for every particle, a parallel loop (a function's outermost loop is
+        offloaded as the kernel's own: checked in Taichi's IR)."""
+        ti.loop_config(serialize=self.serial)
+        for i in range(self.ps.n):
+            self._prepare(models, i)
+
+    @ti.func
+    def _prepare_and_stress(self, models: ti.template()):
+        """Every particle's equation of state, then the turbulence stress T of the fluid ones,
+        which needs every 1/rho first."""
+        ps = self.ps
+        self._prepare_all(models)
+        ti.loop_config(serialize=self.serial)
+        for a in range(ps.n):
+            tau = ti.Vector([0.0, 0.0, 0.0])
+            if ps.cell[a] != self.grid.out and ps.state.kind[a] == FLUID:
+                tau = self._stress(models, a, ps.cell[a])
+            self.tau[a] = tau
 
     @ti.func
     def _prepare(self, models: ti.template(), i):
@@ -568,21 +586,10 @@ class Interaction:
     @ti.kernel
     def _evaluate_listed(self, models: ti.template()):
         """The fused pass over the listed pairs, each particle gathering its own sums."""
-        ps = self.ps
-        self.acc_max[None] = 0.0
-        self.dt_cv_min[None] = 1e30
-        self.v_max[None] = 0.0
+        self._clear_reductions()
         self.next_chunk[None] = 0
-        if ti.static(models.turbulence != turbulence.NO_TURBULENCE):  # the stress needs every 1/rho first
-            ti.loop_config(serialize=self.serial)
-            for i in range(ps.n):
-                self._prepare(models, i)
-            ti.loop_config(serialize=self.serial)
-            for a in range(ps.n):
-                tau = ti.Vector([0.0, 0.0, 0.0])
-                if ps.cell[a] != self.grid.out and ps.state.kind[a] == FLUID:
-                    tau = self._stress(models, a, ps.cell[a])
-                self.tau[a] = tau
+        if ti.static(models.turbulence != turbulence.NO_TURBULENCE):
+            self._prepare_and_stress(models)
         ti.loop_config(serialize=self.serial)
         for _ in range(self.worker_slots):
             consts = self._constants(models)
