@@ -122,7 +122,7 @@ def main(argv=None) -> int:
     print("one evaluation: " + ", ".join(f"{name} {ms:.2f} ms" for name, ms in evals.items()))
     if solver.interaction.neighbour_count is not None:
         count = sum(solver.interaction.listed_partners())
-        print(f"listed partners a particle (half stencil within 2h + skin): mean {count.mean():.1f}, "
+        print(f"listed partners a particle (both sides, within 2h + skin): mean {count.mean():.1f}, "
               f"max {count.max()}")
     return 0
 
