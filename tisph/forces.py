@@ -655,8 +655,8 @@ class Interaction:
             r = xa - ps.state.x[b]
             r2 = r.dot(r)
             inside = ti.select(r2 < support2 and r2 > 0.0, 1.0, 0.0)
-            # one division for 1 / rho_b, 1 / (r^2 + eta^2) and 1 / (rho_a + rho_b): the divider is
-            # what bounds this loop once it is vectorized
+            # one division for 1 / rho_b, 1 / (r^2 + eta^2) and 1 / (rho_a + rho_b): a packed division
+            # costs as much as a gather here (3.4 against 3.0 ns, docs/benchmarks.md)
             rho_b = ps.state.rho[b]
             r2_eta, rho_sum = r2 + consts[2], pa[0] + rho_b
             one = 1.0 / (r2_eta * rho_sum * rho_b)
