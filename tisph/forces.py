@@ -315,7 +315,7 @@ class Interaction:
 
     @ti.func
     def _finish(self, acc, visc_dt, c_a, v_a):
-        """`_finished` and `_reduce` for one particle (the gather pass)."""
+        """`_finished` and `_reduce` for one particle (the gather and listed passes)."""
         body, h = self._body_and_h()
         acc, shares = self._finished(acc, visc_dt, c_a, v_a, body, h)
         self._reduce(shares)
@@ -623,9 +623,7 @@ class Interaction:
                 acc_w, drho_w, visc_w = self._listed_run(models, consts, a, xa, va, pa, True, False, tau_a,
                                                          self.max_neighbours - 1, -1, self.wall_neighbour_count[a])
                 acc, drho, visc_dt = acc + acc_w, drho + drho_w, ti.max(visc_dt, visc_w)
-            body, h = self._body_and_h()
-            acc, shares = self._finished(acc, visc_dt, pa[2], va, body, h)
-            self._reduce(shares)
+            acc = self._finish(acc, visc_dt, pa[2], va)
         elif active:
             _, drho, _ = self._listed_run(models, consts, a, xa, va, pa, False, True, tau_a, 0, 1,
                                           self.neighbour_count[a])
