@@ -57,6 +57,15 @@ def solver_of(package: str, run_dir: Path, state: dict | None):
     return solver
 
 
+def take_steps(solver, n: int) -> bool:
+    """n steps, several a launch where the version has `advance` (as runs take them), else one by one."""
+    target = solver.steps + n
+    while solver.steps < target:
+        if not (solver.advance(max_steps=target - solver.steps) if hasattr(solver, "advance") else solver.step()):
+            return False
+    return True
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("rev", help="the git revision to compare with (e.g. HEAD~3)")
@@ -87,9 +96,8 @@ def main(argv=None) -> int:
         for _ in range(a.rounds):
             for package, solver in solvers.items():
                 t0 = time.perf_counter()
-                for _ in range(a.batch):
-                    if not solver.step():
-                        raise SystemExit(f"versus: {package}: {solver.reason}")
+                if not take_steps(solver, a.batch):
+                    raise SystemExit(f"versus: {package}: {solver.reason}")
                 seconds[package].append((time.perf_counter() - t0) / a.batch)
     n = solvers["tisph"].n_particles
     print(f"dp = {solvers['tisph'].settings.dp:g}, {n} particles, from t = {solvers['tisph'].t:.3f} s: "

@@ -26,6 +26,7 @@ over fluid neighbours.  Model choices arrive as compile-time `Models`; numbers
 recompiles.
 """
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -595,14 +596,26 @@ class Interaction:
             consts = self._constants(models)
             begin, end = self._take_chunk()
             while begin < end:
-                for a in range(begin, end):
-                    self._listed_sums(models, consts, a)
+                self.listed_chunk(models, consts, begin, end)
                 begin, end = self._take_chunk()
+
+    @ti.func
+    def listed_chunk(self, models: ti.template(), consts, begin, end):
+        """The listed sums of particles begin, ..., end - 1, their time-step shares reduced over
+        the chunk before they reach the fields: three atomics a chunk, not three a particle."""
+        shares = ti.Vector([0.0, 1e30, 0.0])
+        for a in range(begin, end):
+            share = self._listed_sums(models, consts, a)
+            # as the atomics fold: a NaN share is dropped (a blown-up run shows as an infinite |F|)
+            shares = ti.Vector([_larger(share[0], shares[0]), ti.select(share[1] < shares[1], share[1], shares[1]),
+                                _larger(share[2], shares[2])])
+        self._reduce(shares)
 
     @ti.func
     def _listed_sums(self, models: ti.template(), consts, a):
         """Particle a's acceleration and density rate over its listed partners; it also stores
-        its own equation of state, for the probes and pictures that read P."""
+        its own equation of state, for the probes and pictures that read P.  Returns a's share
+        of the time-step reductions (see `_finished`; neutral for a particle that is not fluid)."""
         ps = self.ps
         kind_a = ps.state.kind[a]
         active = ps.cell[a] != self.grid.out and kind_a != EXCLUDED
@@ -616,6 +629,7 @@ class Interaction:
         xa, va = ps.state.x[a], ps.state.v[a]
         acc = ti.Vector([0.0, 0.0])
         drho = 0.0
+        shares = ti.Vector([0.0, 1e30, 0.0])
         if active and kind_a == FLUID:
             acc, drho, visc_dt = self._listed_run(models, consts, a, xa, va, pa, True, True, tau_a, 0, 1,
                                                   self.neighbour_count[a])
@@ -623,12 +637,14 @@ class Interaction:
                 acc_w, drho_w, visc_w = self._listed_run(models, consts, a, xa, va, pa, True, False, tau_a,
                                                          self.max_neighbours - 1, -1, self.wall_neighbour_count[a])
                 acc, drho, visc_dt = acc + acc_w, drho + drho_w, ti.max(visc_dt, visc_w)
-            acc = self._finish(acc, visc_dt, pa[2], va)
+            body, h = self._body_and_h()
+            acc, shares = self._finished(acc, visc_dt, pa[2], va, body, h)
         elif active:
             _, drho, _ = self._listed_run(models, consts, a, xa, va, pa, False, True, tau_a, 0, 1,
                                           self.neighbour_count[a])
         ps.acc[a] = acc
         ps.drho[a] = drho
+        return shares
 
     @ti.func
     def _larger_magnitude(self, x, y):
@@ -753,5 +769,6 @@ class Interaction:
     def time_step(self, cfl: float) -> float:
         """dt = CFL min(sqrt(h / max|F|), min h / (c + visc)) (Monaghan & Kos 1999)."""
         h = self.prm.get("h")
-        dt_f = (h / self.acc_max[None]) ** 0.5 if self.acc_max[None] > 0 else float("inf")
+        acc_max = self.acc_max[None]
+        dt_f = math.sqrt(h / acc_max) if acc_max > 0 else float("inf")
         return cfl * min(dt_f, float(self.dt_cv_min[None]))

@@ -105,6 +105,11 @@ class Integrator:
                 ti.atomic_max(worst, ti.abs(self.ps.state.rho[i] / rho0 - 1.0))
         return worst
 
+    @ti.func
+    def clear_exclusions(self):
+        for c in ti.static(range(len(self.CAUSES))):
+            self.excluded[c] = 0
+
     def new_exclusions(self) -> list[int]:
         return [int(n) for n in self.excluded.to_numpy()]
 
@@ -127,44 +132,54 @@ class Symplectic(Integrator):
 
     @ti.kernel
     def predictor(self, dt: float, shift: float, tank_v: float):
-        half = 0.5 * dt
         rho0 = self.prm.rho0[None]
         ti.loop_config(serialize=self.serial)
         for i in range(self.ps.n):
-            kind = self.ps.state.kind[i]
-            if kind != EXCLUDED:
-                x, v, rho = self.ps.state.x[i], self.ps.state.v[i], self.ps.state.rho[i]
-                self.ps.state.x_n[i], self.ps.state.v_n[i], self.ps.state.rho_n[i] = x, v, rho
-                if kind == FLUID:
-                    self.ps.state.x[i] = self.grid.wrap(x + half * v)
-                    self.ps.state.v[i] = v + half * self.ps.acc[i]
-                    self.ps.state.rho[i] = rho + half * self.ps.drho[i]
-                else:
-                    self._move_boundary(i, shift, tank_v)
-                    self.ps.state.rho[i] = ti.max(rho + half * self.ps.drho[i], rho0)
+            self.predict(i, 0.5 * dt, shift, tank_v, rho0)
 
     @ti.kernel
     def corrector(self, dt: float, shift: float, tank_v: float) -> ti.i32:
         """The corrector stage; returns how many fluid particles it excluded."""
         rho0 = self.prm.rho0[None]
-        for c in ti.static(range(len(self.CAUSES))):
-            self.excluded[c] = 0
+        self.clear_exclusions()
         n_new = 0
         ti.loop_config(serialize=self.serial)
         for i in range(self.ps.n):
-            kind = self.ps.state.kind[i]
-            if kind != EXCLUDED:
-                rho_half = self.ps.state.rho[i]
-                eps = -(self.ps.drho[i] / rho_half) * dt
-                rho = self.ps.state.rho_n[i] * (2.0 - eps) / (2.0 + eps)
-                if kind == FLUID:
-                    v_n = self.ps.state.v_n[i]
-                    v = v_n + dt * self.ps.acc[i]
-                    n_new += self._finish_fluid(i, self.ps.state.x_n[i] + 0.5 * dt * (v + v_n), v, rho, shift)
-                else:
-                    self._move_boundary(i, shift, tank_v)
-                    self.ps.state.rho[i] = ti.max(rho, rho0)
+            n_new += self.correct(i, dt, shift, tank_v, rho0)
         return n_new
+
+    @ti.func
+    def predict(self, i, half, shift, tank_v, rho0):
+        """Particle i's predictor stage (`half` = dt / 2), keeping level n in the *_n slots."""
+        kind = self.ps.state.kind[i]
+        if kind != EXCLUDED:
+            x, v, rho = self.ps.state.x[i], self.ps.state.v[i], self.ps.state.rho[i]
+            self.ps.state.x_n[i], self.ps.state.v_n[i], self.ps.state.rho_n[i] = x, v, rho
+            if kind == FLUID:
+                self.ps.state.x[i] = self.grid.wrap(x + half * v)
+                self.ps.state.v[i] = v + half * self.ps.acc[i]
+                self.ps.state.rho[i] = rho + half * self.ps.drho[i]
+            else:
+                self._move_boundary(i, shift, tank_v)
+                self.ps.state.rho[i] = ti.max(rho + half * self.ps.drho[i], rho0)
+
+    @ti.func
+    def correct(self, i, dt, shift, tank_v, rho0) -> ti.i32:
+        """Particle i's corrector stage; 1 if it excluded the particle."""
+        excluded = 0
+        kind = self.ps.state.kind[i]
+        if kind != EXCLUDED:
+            rho_half = self.ps.state.rho[i]
+            eps = -(self.ps.drho[i] / rho_half) * dt
+            rho = self.ps.state.rho_n[i] * (2.0 - eps) / (2.0 + eps)
+            if kind == FLUID:
+                v_n = self.ps.state.v_n[i]
+                v = v_n + dt * self.ps.acc[i]
+                excluded = self._finish_fluid(i, self.ps.state.x_n[i] + 0.5 * dt * (v + v_n), v, rho, shift)
+            else:
+                self._move_boundary(i, shift, tank_v)
+                self.ps.state.rho[i] = ti.max(rho, rho0)
+        return excluded
 
 
 @ti.data_oriented
@@ -173,8 +188,7 @@ class Verlet(Integrator):
     def step(self, dt: float, shift: float, tank_v: float, euler: ti.i32) -> ti.i32:
         """One Verlet (or Euler) step from the forces at level n; returns how many it excluded."""
         rho0 = self.prm.rho0[None]
-        for c in ti.static(range(len(self.CAUSES))):
-            self.excluded[c] = 0
+        self.clear_exclusions()
         n_new = 0
         ti.loop_config(serialize=self.serial)
         for i in range(self.ps.n):

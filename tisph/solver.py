@@ -14,6 +14,8 @@ from .motion import Motion, motion_from_settings
 from .particles import Particles
 from .probes import ProbeSet
 from .scene import build_particles
+from .stepper import BAD_TIME_STEP, EXCLUDED_PARTICLES, SORT_DUE_MID_STEP, STEPS_PER_LAUNCH, Stepper, \
+    motion_coefficients
 
 
 # On CPU a parallel loop costs ~0.1 ms to dispatch (thread-pool wake-ups, measured on a
@@ -32,7 +34,7 @@ class Solver:
 
     `step()` advances one Symplectic (or Verlet) step with the variable time step; the
     state stays on the device, Python only launches kernels and reads back the
-    time-step reductions.
+    time-step reductions.  `advance()` takes several steps, in one launch where it can.
     """
 
     def __init__(self, settings: Settings, arch: str = "cpu", precision: str = "f64",
@@ -79,6 +81,7 @@ class Solver:
         self.excluded = [0] * len(Integrator.CAUSES)
         self.status, self.reason = "ok", ""
         self._forces_fresh = False  # forces at the current state already evaluated
+        self._stepper = None  # several steps a launch (`advance`), built on first use
         self.integrator.place_boundary(self.motion.position(0.0), self.motion.velocity(0.0))
 
     # -- set-up -------------------------------------------------------------
@@ -141,6 +144,7 @@ class Solver:
         if name != self.settings["time.integrator"]:
             self.settings.values = {**self.settings.values, "time.integrator": name}
             self.integrator = self._make_integrator(name)
+            self._stepper = None  # it runs the integrator it was built with
             self._euler_next = True
             self._forces_fresh = False
 
@@ -218,6 +222,42 @@ class Solver:
             self.integrator.back_to_level_n()  # keep the last good state
             return False
         self.t, self.dt, self.steps = t + dt, dt, self.steps + 1
+        return True
+
+    def advance(self, t_stop: float = math.inf, max_steps: int = STEPS_PER_LAUNCH) -> bool:
+        """Steps until t >= t_stop or `max_steps` steps are taken, at least one; False once the
+        run is unstable.  The steps between two sorts run in one launch (`Stepper`) on CPU,
+        with the neighbour list, Symplectic, no turbulence model and a sinusoidal or no
+        motion; otherwise, and for the step of a sort, this is `step()`."""
+        if self.status != "ok":
+            return False
+        motion = motion_coefficients(self.motion)
+        if (self._forces_fresh or motion is None or not isinstance(self.integrator, Symplectic)
+                or self.models.turbulence != turbulence.NO_TURBULENCE or not self.interaction.has_list
+                or not self._cells_hold(self.motion.position(self.t))):
+            return self.step()
+        if self._stepper is None:
+            self._stepper = Stepper(self.particles, self.interaction, self.integrator, self.prm, self._serial)
+        nu = self.prm.get("nu")
+        dt_viscous = 0.125 * self.settings.h ** 2 / nu if self.models.viscosity == LAMINAR and nu > 0 else 1e300
+        why, steps, floor_steps, t, dt_done, dt, self._drift = self._stepper.run(
+            self.models, self.t, self._drift, t_stop, max_steps, self.settings["time.cfl"], self.dt_min, dt_viscous,
+            self.skin, self._sorted_at[0], self.motion)
+        self.steps += steps
+        self.dt_floor_steps += floor_steps
+        self.t = t
+        if steps:
+            self.dt = dt_done
+        if why in (SORT_DUE_MID_STEP, BAD_TIME_STEP):
+            self._forces_fresh = True  # the forces at level n: `step` goes on from them
+        if why == EXCLUDED_PARTICLES:  # the step's corrector excluded particles: as `step` goes on
+            self._drift = math.inf
+            if not self._exclusions_allowed():
+                self.integrator.back_to_level_n()
+                return False
+            self.t, self.dt, self.steps = t + dt, dt, self.steps + 1
+        elif steps == 0:
+            return self.step()
         return True
 
     def _exclusions_allowed(self) -> bool:

@@ -1,0 +1,123 @@
+"""Several steps a launch (`Solver.advance`, `tisph.stepper`) give the run of one step at a time.
+
+The launch does in its workers what `Solver.step` does in Python between kernels: the
+time step, the tank's position, the cells' drift bound, the exclusions.  So every
+difference from `step()` would be a bug in that transcription, and the runs are compared
+to round-off, failures included.
+"""
+import numpy as np
+import pytest
+
+from tisph import stepper
+from tisph.solver import Solver
+
+STEPS = 150
+COLUMN = {"depth": 0.2, "x_min": 0.0, "x_max": 0.15}
+
+
+@pytest.fixture
+def shaken(small_settings):
+    return lambda **extra: small_settings(motion={"type": "sinusoid", "amplitude": 0.02, "period": 0.3},
+                                          probes=[{"name": "eta", "type": "elevation", "x": 0.05},
+                                                  {"name": "p", "type": "pressure", "x": 0.02, "z": 0.05}],
+                                          **extra)
+
+
+@pytest.fixture
+def launches(monkeypatch):
+    """The (reason, steps) of every launch of the stepper."""
+    seen = []
+    run = stepper.Stepper.run
+
+    def recorded(self, *args, **kwargs):
+        out = run(self, *args, **kwargs)
+        seen.append(out[:2])
+        return out
+
+    monkeypatch.setattr(stepper.Stepper, "run", recorded)
+    return seen
+
+
+def stepped(solver, n, advance):
+    """n steps by step() or by advance() (fewer if the run fails); the solver."""
+    target = solver.steps + n
+    while solver.steps < target:
+        if not (solver.advance(max_steps=target - solver.steps) if advance else solver.step()):
+            break
+    return solver
+
+
+def assert_same_run(a, b):
+    assert (a.status, a.reason, a.steps, a.sorts, a.dt_floor_steps, a.excluded) == \
+           (b.status, b.reason, b.steps, b.sorts, b.dt_floor_steps, b.excluded)
+    assert a.t == pytest.approx(b.t, rel=1e-14) and a.dt == pytest.approx(b.dt, rel=1e-12)
+    fa, fb = a.fluid_state(), b.fluid_state()
+    np.testing.assert_array_equal(fa["kind"], fb["kind"])
+    np.testing.assert_allclose(fa["x"], fb["x"], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(fa["v"], fb["v"], rtol=0, atol=1e-10 * np.abs(fb["v"]).max())
+    np.testing.assert_allclose(fa["rho"], fb["rho"], rtol=1e-12)
+
+
+@pytest.mark.parametrize("parallel", [False, True], ids=["one-thread", "threads"])
+def test_advance_gives_the_run_of_step_by_step(shaken, launches, parallel):
+    """150 steps in a shaken tank, with sorts and hand-overs to `step` on the way: the same
+    steps, sorts and time, the same particles and probes to round-off."""
+    runs = [stepped(Solver(shaken(), parallel=parallel), STEPS, advance) for advance in (False, True)]
+    assert_same_run(*runs)
+    np.testing.assert_allclose(runs[1].measure(), runs[0].measure(), rtol=1e-9, atol=1e-12)
+    assert np.abs(runs[0].fluid_state()["v"]).max() > 0.05  # the shaking has set the water moving
+    reasons = {why for why, _ in launches}
+    # a sort falls due at the start of a step and in the middle of one: both hand over to `step`
+    assert {stepper.SORT_DUE, stepper.SORT_DUE_MID_STEP} <= reasons
+    assert sum(n for _, n in launches) > 0.8 * STEPS and len(launches) < STEPS / 3  # several steps a launch
+
+
+def test_advance_stops_at_the_first_step_past_t_stop(shaken):
+    solver = Solver(shaken())
+    stepped(solver, 20, advance=False)  # a neighbour list to run on
+    t0 = solver.t
+    t_stop = t0 + 7.5 * solver.dt
+    assert solver.advance(t_stop)
+    assert solver.t >= t_stop > solver.t - solver.dt
+    assert solver.steps > 20 + 1  # more than the one step `step` would take
+
+
+@pytest.mark.parametrize("change", [
+    {"time": {"cfl": 1.0}},  # particles excluded until too many are
+    {"physics": {"coefsound": 3.0}},  # Mach ~ 0.6: densities leave [rho_min, rho_max]
+], ids=["cfl-1.0", "coefsound-3"])
+def test_advance_fails_where_step_by_step_fails(small_settings, change):
+    """Known failure modes (tests/test_stability.py): the same reason in the same step, and the
+    same last good state, kept by both."""
+    runs = [stepped(Solver(small_settings(fluid=COLUMN, **change)), 10 ** 5, advance) for advance in (False, True)]
+    assert runs[0].status == "unstable"
+    assert_same_run(*runs)
+
+
+@pytest.mark.parametrize("allowed", [0.5, 0.0], ids=["run-goes-on", "run-fails"])
+def test_particles_excluded_within_a_launch_are_handled_as_step_handles_them(shaken, launches, allowed):
+    """rho_max lowered below the densest particles, within a launch: its corrector excludes
+    them and hands over to Python, which goes on (or fails the run) as after `step`."""
+    runs = []
+    for advance in (False, True):
+        solver = stepped(Solver(shaken(domain={"excluded_max": allowed})), 20, advance=False)
+        rho = solver.fluid_state()["rho"]
+        solver.prm.set(rho_max=float(np.sort(rho)[-5]))
+        runs.append(stepped(solver, 30, advance))
+    assert_same_run(*runs)
+    assert 0 < sum(runs[0].excluded) and (runs[0].status == "ok") is (allowed > 0)
+    assert stepper.EXCLUDED_PARTICLES in {why for why, _ in launches}
+
+
+def test_advance_keeps_the_laminar_and_floor_limits_of_the_time_step(shaken):
+    """With laminar viscosity large enough that its diffusion limit h^2 / (8 nu) sets dt, and a
+    floor coefdtmin above the CFL time step, both as `step` applies them."""
+    for change, check in (({"physics": {"viscosity": "laminar", "nu": 0.5}}, "viscous"),
+                          ({"time": {"coefdtmin": 0.4}}, "floor")):
+        runs = [stepped(Solver(shaken(**change)), 60, advance) for advance in (False, True)]
+        assert_same_run(*runs)
+        s = runs[1]
+        if check == "viscous":
+            assert s.dt == pytest.approx(0.125 * s.settings.h ** 2 / 0.5, rel=1e-12)
+        else:
+            assert s.dt_floor_steps > 30 and s.dt == pytest.approx(s.dt_min, rel=1e-12)
