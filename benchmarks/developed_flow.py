@@ -6,7 +6,8 @@
 From rest the particles sit on the lattice, so the pair loop's branches repeat from
 particle to particle and are predicted; once the flow is developed they are not
 (docs/benchmarks.md, issue 9). This loads the run directory's checkpoint and prints:
-1. ms a step and particle-steps per second over `--steps` Symplectic steps, with the
+1. ms a step and particle-steps per second over `--steps` Symplectic steps taken as a
+   run takes them (`Solver.advance`: several a launch), with the
    neighbour sorts the solver decides on, and sorts a step;
 2. one force evaluation over the listed pairs and over the cells (which also lists
    them), interleaved in one process.

@@ -11,6 +11,9 @@ def test_bench_one_reports_throughput_phases_and_memory():
     r = bench_one(str(SCENES / "still_tank.toml"), 0.05, 5)
     assert r["particles"] > 200 and r["steps"] == 5 and r["dt_mean"] > 0
     assert r["particle_steps_per_s"] == pytest.approx(r["particles"] / (r["step_ms"] / 1e3))
+    assert r["step_ms_one_by_one"] > 0  # the same steps taken with `step`, for the ratio
+    # a step is at least its four stages' launches one by one, and fewer launches several a launch
+    assert r["launches_per_step_one_by_one"] >= 4 > r["launches_per_step"] > 0
     assert set(r["phases_ms_per_step"]) == set(PHASES) | {"probes", "output"}
     assert all(v >= 0 for v in r["phases_ms_per_step"].values())
     assert r["phases_ms_per_step"]["forces"] > 0 and r["phases_ms_per_step"]["neighbour_search"] >= 0

@@ -3,14 +3,17 @@
     tisph bench [SCENE] [--dp 0.008 0.004 0.002] [--steps 100] [--arch cpu|cuda] [--json FILE]
 
 For each dp, in a fresh child process (so that compile time and peak memory are
-that dp's own): build the scene, compile (`Solver.warm_up` takes one step and
+that dp's own): build the scene, compile (`Solver.warm_up` takes two steps and
 restores the state), take a few steps to leave the start, then
 
-1. time `--steps` plain steps: the throughput, all particles x steps / seconds;
-2. time `--steps` more with a device sync around each phase of the step
-   (neighbour search `grid.sort`, forces `interaction.evaluate`, integration:
-   the integrator's stages and exclusion checks, the time-step reduction); what is
-   left of a step is `other` (motion, Python);
+1. time `--steps` steps as a run takes them (`Solver.advance`: on CPU the steps between
+   two sorts in one launch): the throughput, all particles x steps / seconds, and the
+   kernel launches a step;
+2. time `--steps` more one at a time (`Solver.step`), plainly (time and launches a
+   step, for the ratio) and then with a device
+   sync around each phase of the step (neighbour search `grid.sort`, forces
+   `interaction.evaluate`, integration: the integrator's stages and exclusion checks,
+   the time-step reduction); what is left of a step is `other` (motion, Python);
 3. time the probes (`probes.measure`) and a snapshot write per call, and amortise
    them over the steps between two probe rows and two snapshots of the scene.
 
@@ -71,6 +74,28 @@ class PhaseTimer:
             delattr(obj, name)  # the instance attribute goes; the method shows through again
 
 
+class LaunchCounter:
+    """Counts Taichi kernel launches while active (a launch costs ~50 us of Python here, and on
+    a GPU its latency decides a small case's speed)."""
+
+    def __enter__(self):
+        from taichi.lang import kernel_impl
+
+        self.n, self._call = 0, kernel_impl.Kernel.__call__
+
+        def counted(kernel, *args, **kwargs):
+            self.n += 1
+            return self._call(kernel, *args, **kwargs)
+
+        kernel_impl.Kernel.__call__ = counted
+        return self
+
+    def __exit__(self, *exc):
+        from taichi.lang import kernel_impl
+
+        kernel_impl.Kernel.__call__ = self._call
+
+
 def _timed(fn, repeats: int, sync) -> float:
     sync()
     t0 = time.perf_counter()
@@ -80,12 +105,14 @@ def _timed(fn, repeats: int, sync) -> float:
     return (time.perf_counter() - t0) / repeats
 
 
-def timed_steps(solver, n: int, sync) -> tuple[float, int, float]:
-    """Take up to n steps; (seconds, steps taken, simulated time covered)."""
+def timed_steps(solver, n: int, sync, one_by_one: bool = False) -> tuple[float, int, float]:
+    """Take up to n steps, as runs take them (`advance`) or `one_by_one`; (seconds, steps taken,
+    simulated time covered)."""
     sync()
     t0, sim0, steps0 = time.perf_counter(), solver.t, solver.steps
-    for _ in range(n):
-        if not solver.step():
+    while solver.steps - steps0 < n:
+        left = n - (solver.steps - steps0)
+        if not (solver.step() if one_by_one else solver.advance(max_steps=left)):
             break
     sync()
     return time.perf_counter() - t0, solver.steps - steps0, solver.t - sim0
@@ -110,11 +137,14 @@ def bench_one(scene: str, dp: float, steps: int, arch: str = "cpu", precision: s
     compile_s = time.perf_counter() - t0
     timed_steps(solver, SETTLE_STEPS, ti.sync)
     sorts = solver.sorts
-    step_s, taken, sim = timed_steps(solver, steps, ti.sync)
+    with LaunchCounter() as launches:
+        step_s, taken, sim = timed_steps(solver, steps, ti.sync)
     sorts = solver.sorts - sorts  # a sort serves steps while the particles stay within the cells' skin
+    with LaunchCounter() as single_launches:
+        single_s, single_taken, _ = timed_steps(solver, steps, ti.sync, one_by_one=True)
     with PhaseTimer(solver, ti.sync) as timer:
-        split_s, split_taken, _ = timed_steps(solver, steps, ti.sync)
-    if solver.status != "ok" or taken == 0 or split_taken == 0:
+        split_s, split_taken, _ = timed_steps(solver, steps, ti.sync, one_by_one=True)
+    if solver.status != "ok" or taken == 0 or single_taken == 0 or split_taken == 0:
         raise ConfigError(f"dp = {dp:g}: the run went unstable while benchmarking: {solver.reason}")
     per_step = {k: v / split_taken for k, v in timer.seconds.items()}
     per_step["other"] = max(0.0, split_s / split_taken - sum(per_step.values()))
@@ -136,6 +166,8 @@ def bench_one(scene: str, dp: float, steps: int, arch: str = "cpu", precision: s
         "particles": n, "particles_fluid": solver.particles.n_fluid, "steps": taken, "dt_mean": dt,
         "setup_s": setup_s, "compile_s": compile_s, "step_ms": 1e3 * step_s / taken,
         "particle_steps_per_s": n * taken / step_s, "sorts_per_step": sorts / taken,
+        "step_ms_one_by_one": 1e3 * single_s / single_taken, "launches_per_step": launches.n / taken,
+        "launches_per_step_one_by_one": single_launches.n / single_taken,
         "phases_ms_per_step": {k: 1e3 * v for k, v in per_step.items()},
         "phase_share": {k: v / sum(per_step.values()) for k, v in per_step.items()},
         "per_call_ms": {"probes": 1e3 * probes_s, "output": 1e3 * output_s},
@@ -229,10 +261,12 @@ def backend_check(arch: str, precision: str) -> None:
 def format_result(r: dict) -> str:
     share = "  ".join(f"{k.replace('neighbour_search', 'search')} {100 * v:.0f}%" for k, v in r["phase_share"].items())
     return (f"dp={r['dp']:g}: {r['particles']} particles, {r['particle_steps_per_s'] / 1e6:.2f} M particle-steps/s "
-            f"({r['step_ms']:.2f} ms/step, dt {r['dt_mean']:.2e} s, {r['sorts_per_step']:.2f} sorts/step), "
+            f"({r['step_ms']:.2f} ms/step, one by one {r['step_ms_one_by_one']:.2f}; dt {r['dt_mean']:.2e} s, "
+            f"{r['sorts_per_step']:.2f} sorts/step, {r['launches_per_step']:.2f} launches/step against "
+            f"{r['launches_per_step_one_by_one']:.2f}), "
             f"setup {r['setup_s']:.1f} s, "
             f"compile {r['compile_s']:.1f} s, peak {r['peak_rss_bytes'] / 2 ** 20:.0f} MiB, "
-            f"{r['bytes_per_particle']:.0f} B/particle\n    split of a step: {share}  "
+            f"{r['bytes_per_particle']:.0f} B/particle\n    split of a step taken one by one: {share}  "
             f"(probes {r['per_call_ms']['probes']:.2f} ms a call, a snapshot {r['per_call_ms']['output']:.0f} ms)")
 
 

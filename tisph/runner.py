@@ -106,8 +106,8 @@ class Run:
 
     def __init__(self, settings: Settings, out_dir: Path, arch: str = "cpu", precision: str = "f64",
                  progress_stream=sys.stderr, resume_state: tuple | None = None, frames=None):
-        """`frames`: an object with `due(t)`, `capture(solver)`, `start_fresh()`, `continue_from(t)`
-        and `finish() -> dict` (tisph.render.video.FrameRecorder), or None."""
+        """`frames`: an object with `due(t)`, `due_at()`, `capture(solver)`, `start_fresh()`,
+        `continue_from(t)` and `finish() -> dict` (tisph.render.video.FrameRecorder), or None."""
         self.settings, self.out_dir, self.arch, self.precision = settings, out_dir, arch, precision
         self.frames = frames
         self.progress_stream = progress_stream
@@ -155,7 +155,7 @@ class Run:
                 t_loop = time.perf_counter()
                 out_s = 0.0
                 while solver.t < t_end - EPS * t_end and stop.received is None:
-                    if not solver.step():
+                    if not solver.advance(self._next_event(book, frames, t_end)):
                         break
                     o0 = time.perf_counter()
                     if solver.t >= book["next_output"] - EPS or solver.t >= t_end - EPS * t_end:
@@ -186,6 +186,17 @@ class Run:
         return summary
 
     # -- pieces -------------------------------------------------------------
+    @staticmethod
+    def _next_event(book, frames, t_end: float) -> float:
+        """The time from which the loop below has something to do: an output, a checkpoint, a
+        frame or the end.  `Solver.advance` stops at the first step that reaches it."""
+        t = min(t_end - EPS * t_end, book["next_output"] - EPS)
+        if book["checkpoint_every"] > 0:
+            t = min(t, book["next_checkpoint"] - EPS)
+        if frames is not None:
+            t = min(t, frames.due_at())
+        return t
+
     def _start_books(self) -> dict:
         if self.resume_state:
             return dict(self.resume_state[1])

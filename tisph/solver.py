@@ -300,9 +300,11 @@ class Solver:
         self._forces_fresh = False
 
     def warm_up(self) -> None:
-        """Compile every kernel by taking one step and measuring, then restore the state."""
+        """Compile every kernel by taking a step, then one more with `advance`, and measuring;
+        then restore the state."""
         saved = self.save_state()
         self.step()
+        self.advance(max_steps=1)
         self.measure()
         self.load_state(saved)
 

@@ -100,7 +100,11 @@ class FrameRecorder:
 
     # -- during the run -------------------------------------------------------
     def due(self, t: float) -> bool:
-        return t >= self.next_k / self.fps - EPS
+        return t >= self.due_at()
+
+    def due_at(self) -> float:
+        """The time from which the next frame is due."""
+        return self.next_k / self.fps - EPS
 
     def capture(self, solver) -> None:
         t0 = time.perf_counter()
