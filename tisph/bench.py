@@ -9,11 +9,11 @@ restores the state), take a few steps to leave the start, then
 1. time `--steps` steps as a run takes them (`Solver.advance`: on CPU the steps between
    two sorts in one launch): the throughput, all particles x steps / seconds, and the
    kernel launches a step;
-2. time `--steps` more one at a time (`Solver.step`), plainly (time and launches a
-   step, for the ratio) and then with a device
-   sync around each phase of the step (neighbour search `grid.sort`, forces
-   `interaction.evaluate`, integration: the integrator's stages and exclusion checks,
-   the time-step reduction); what is left of a step is `other` (motion, Python);
+2. time `--steps` more one at a time (`Solver.step`): plainly, for the time and the
+   launches a step; then with a device sync around each phase of the step (neighbour
+   search `grid.sort`, forces `interaction.evaluate`, integration: the integrator's
+   stages and exclusion checks, the time-step reduction), for the split of a step;
+   what is left of a step is `other` (motion, Python);
 3. time the probes (`probes.measure`) and a snapshot write per call, and amortise
    them over the steps between two probe rows and two snapshots of the scene.
 
