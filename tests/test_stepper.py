@@ -17,10 +17,10 @@ COLUMN = {"depth": 0.2, "x_min": 0.0, "x_max": 0.15}
 
 @pytest.fixture
 def shaken(small_settings):
-    return lambda **extra: small_settings(motion={"type": "sinusoid", "amplitude": 0.02, "period": 0.3},
-                                          probes=[{"name": "eta", "type": "elevation", "x": 0.05},
-                                                  {"name": "p", "type": "pressure", "x": 0.02, "z": 0.05}],
-                                          **extra)
+    base = {"motion": {"type": "sinusoid", "amplitude": 0.02, "period": 0.3},
+            "probes": [{"name": "eta", "type": "elevation", "x": 0.05},
+                       {"name": "p", "type": "pressure", "x": 0.02, "z": 0.05}]}
+    return lambda **extra: small_settings(**{**base, **extra})
 
 
 @pytest.fixture
@@ -121,3 +121,24 @@ def test_advance_keeps_the_laminar_and_floor_limits_of_the_time_step(shaken):
             assert s.dt == pytest.approx(0.125 * s.settings.h ** 2 / 0.5, rel=1e-12)
         else:
             assert s.dt_floor_steps > 30 and s.dt == pytest.approx(s.dt_min, rel=1e-12)
+
+
+@pytest.mark.parametrize("case", ["gather-pass", "verlet", "sps", "motion-file"])
+def test_what_the_launch_does_not_cover_is_stepped_one_by_one(shaken, launches, tmp_path, case):
+    """The gather pass (the GPUs' path), Verlet, a turbulence model and a tabulated motion are
+    left to `step`: `advance` then takes exactly its steps, and never launches the stepper."""
+    options, extra = {}, {}
+    if case == "gather-pass":
+        options = {"symmetric": False}
+    elif case == "verlet":
+        extra = {"time": {"integrator": "verlet"}}
+    elif case == "sps":
+        extra = {"physics": {"turbulence": "sps"}}
+    else:
+        table = tmp_path / "motion.csv"
+        t = np.linspace(0.0, 1.0, 101)
+        table.write_text("".join(f"{a:.6f}, {0.02 * np.cos(2 * np.pi * a / 0.3):.8f}\n" for a in t))
+        extra = {"motion": {"type": "file", "file": str(table)}}
+    runs = [stepped(Solver(shaken(**extra), **options), 30, advance) for advance in (False, True)]
+    assert_same_run(*runs)
+    assert launches == []
