@@ -217,7 +217,7 @@ class Interaction:
     @ti.kernel
     def _evaluate(self, models: ti.template()):
         ps = self.ps
-        self._clear_reductions()
+        self.clear_reductions()
         turbulent = ti.static(models.turbulence != turbulence.NO_TURBULENCE)
         if ti.static(not self.symmetric and not turbulent):
             self._prepare_all(models)
@@ -256,7 +256,7 @@ class Interaction:
                 ps.drho[a] = drho
 
     @ti.func
-    def _clear_reductions(self):
+    def clear_reductions(self):
         self.acc_max[None] = 0.0
         self.dt_cv_min[None] = 1e30
         self.v_max[None] = 0.0
@@ -323,7 +323,7 @@ class Interaction:
         return acc
 
     @ti.func
-    def _constants(self, models: ti.template()):
+    def pair_constants(self, models: ti.template()):
         """The numbers every pair needs, read once per particle: the pair loops store to fields,
         so the compiler would otherwise reload them (and redo the divisions) for every pair."""
         prm = self.prm
@@ -360,7 +360,7 @@ class Interaction:
         Returns the momentum term on a (b gets its opposite: every part is antisymmetric),
         the continuity term m v_ab . grad W_ab (the same for both), the diffusion fluxes
         c_a, c_b such that a gets -c_a / rho_b and b gets -c_b / rho_a, and |mu_ab|.
-        `consts` holds the numbers of `_constants`.
+        `consts` holds the numbers of `pair_constants`.
         """
         prm = self.prm
         h, m, inv_h, a_h2 = consts[0], consts[1], consts[3], consts[4]
@@ -478,7 +478,7 @@ class Interaction:
         """Every pair of the half stencil of column ix's particles, from the cells."""
         ps, grid = self.ps, self.grid
         ncx = grid.ncx
-        consts = self._constants(models)
+        consts = self.pair_constants(models)
         jx, shift = ix + 1, 0.0  # the column to the right, and its periodic image shift
         if ti.static(grid.periodic):
             if jx == ncx:
@@ -587,13 +587,13 @@ class Interaction:
     @ti.kernel
     def _evaluate_listed(self, models: ti.template()):
         """The fused pass over the listed pairs, each particle gathering its own sums."""
-        self._clear_reductions()
+        self.clear_reductions()
         self.next_chunk[None] = 0
         if ti.static(models.turbulence != turbulence.NO_TURBULENCE):
             self._prepare_and_stress(models)
         ti.loop_config(serialize=self.serial)
         for _ in range(self.worker_slots):
-            consts = self._constants(models)
+            consts = self.pair_constants(models)
             begin, end = self._take_chunk()
             while begin < end:
                 self.listed_chunk(models, consts, begin, end)
@@ -688,7 +688,7 @@ class Interaction:
     def _boundary_sum(self, models: ti.template(), a, ca):
         """DBC: a boundary particle's density rate, from its fluid neighbours only."""
         x, v, kind = ti.static(self.ps.state.x, self.ps.state.v, self.ps.state.kind)
-        consts = self._constants(models)
+        consts = self.pair_constants(models)
         m, inv_h, a_h2, support2 = consts[1], consts[3], consts[4], consts[5]
         xa, va = x[a], v[a]
         drho = 0.0
@@ -708,7 +708,7 @@ class Interaction:
         """The turbulence model's stress T_a from the velocity gradient over all neighbours."""
         x, v = ti.static(self.ps.state.x, self.ps.state.v)
         prm = self.prm
-        consts = self._constants(models)
+        consts = self.pair_constants(models)
         h, m, inv_h, a_h2, support2 = consts[0], consts[1], consts[3], consts[4], consts[5]
         xa, va = x[a], v[a]
         grad = ti.Matrix.zero(self.real, 2, 2)
@@ -730,7 +730,7 @@ class Interaction:
         The self-pair (r = 0) is skipped: it adds nothing, but F(0) / (0 + eta^2) terms need not be formed.
         """
         ps = self.ps
-        consts = self._constants(models)
+        consts = self.pair_constants(models)
         support2 = consts[5]
         xa, va, pa = ps.state.x[a], ps.state.v[a], self._stored(a)
         tau_a = ti.Vector([0.0, 0.0, 0.0])

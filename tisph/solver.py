@@ -231,10 +231,9 @@ class Solver:
         motion; otherwise, and for the step of a sort, this is `step()`."""
         if self.status != "ok":
             return False
-        motion = motion_coefficients(self.motion)
-        if (self._forces_fresh or motion is None or not isinstance(self.integrator, Symplectic)
-                or self.models.turbulence != turbulence.NO_TURBULENCE or not self.interaction.has_list
-                or not self._cells_hold(self.motion.position(self.t))):
+        if (self._forces_fresh or motion_coefficients(self.motion) is None
+                or not isinstance(self.integrator, Symplectic) or self.models.turbulence != turbulence.NO_TURBULENCE
+                or not self.interaction.has_list or not self._cells_hold(self.motion.position(self.t))):
             return self.step()
         if self._stepper is None:
             self._stepper = Stepper(self.particles, self.interaction, self.integrator, self.prm, self._serial)

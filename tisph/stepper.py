@@ -112,10 +112,10 @@ class Stepper:
         ti.loop_config(serialize=True)
         for k in range(4 * STEPS_PER_LAUNCH):
             self.taken[k], self.done[k] = 0, 0
-        self.interaction._clear_reductions()
+        self.interaction.clear_reductions()
         ti.loop_config(serialize=self.serial)
         for _ in range(self.worker_slots):
-            consts = self.interaction._constants(models)
+            consts = self.interaction.pair_constants(models)
             rho0 = self.prm.rho0[None]
             stage = ti.atomic_add(self.stage[None], 0)  # atomic reads: never hoisted out of the waits
             while ti.atomic_add(self.halted[None], 0) == 0:
@@ -181,7 +181,7 @@ class Stepper:
                     self.floor_steps[None] += floor
                     self.tank[0], self.tank[1] = s_half, v_half
         elif kind == 1:
-            it._clear_reductions()
+            it.clear_reductions()
         elif kind == 2:
             self.tank[2], self.tank[3] = self._tank(t + self.dt[None], moving, amplitude, omega)
             self.integrator.clear_exclusions()
@@ -205,4 +205,4 @@ class Stepper:
                     if not self._cells_hold(self.drift[None], shift, sorted_at, skin):
                         self._halt(SORT_DUE)
                     else:
-                        it._clear_reductions()
+                        it.clear_reductions()
