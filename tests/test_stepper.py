@@ -72,6 +72,15 @@ def test_advance_gives_the_run_of_step_by_step(shaken, launches, parallel):
     assert sum(n for _, n in launches) > 0.8 * STEPS and len(launches) < STEPS / 3  # several steps a launch
 
 
+def test_a_launch_holds_at_most_its_share_of_particle_steps(shaken, launches, monkeypatch):
+    """A launch ends after PARTICLE_STEPS_PER_LAUNCH / n steps (a run notices a signal and shows
+    its progress within about a second); cut short so, the run is the same."""
+    solver = Solver(shaken())
+    monkeypatch.setattr(stepper, "PARTICLE_STEPS_PER_LAUNCH", 3 * solver.n_particles)
+    assert_same_run(stepped(solver, 60, advance=True), stepped(Solver(shaken()), 60, advance=False))
+    assert max(n for _, n in launches) == 3
+
+
 def test_advance_stops_at_the_first_step_past_t_stop(shaken):
     solver = Solver(shaken())
     stepped(solver, 20, advance=False)  # a neighbour list to run on

@@ -30,6 +30,9 @@ from .forces import CHUNK
 from .motion import Motion, Sinusoid
 
 STEPS_PER_LAUNCH = 64  # at most; a launch also ends at a sort, about every 10 steps at dp = 0.008
+# and at most about a second of work (at ~4 M particle-steps/s), so that a run notices a
+# signal and shows its progress within that: 64 steps at dp = 0.008, 14 at dp = 0.002
+PARTICLE_STEPS_PER_LAUNCH = 4_000_000
 # why a launch halted
 REACHED, SORT_DUE, SORT_DUE_MID_STEP, BAD_TIME_STEP, EXCLUDED_PARTICLES = range(5)
 
@@ -51,6 +54,7 @@ class Stepper:
         self.ps, self.interaction, self.integrator, self.prm = ps, interaction, integrator, prm
         self.serial = serial
         self.chunks = (ps.n + CHUNK - 1) // CHUNK
+        assert self.chunks > 0, "a stage without particles would never finish"
         self.worker_slots = interaction.worker_slots
         self.stage = ti.field(ti.i32, ())
         self.halted = ti.field(ti.i32, ())  # 1 + the reason, once the launch halts
@@ -73,7 +77,8 @@ class Stepper:
         """
         moving, amplitude, omega = motion_coefficients(motion)
         self.t[None], self.drift[None] = t, drift
-        self._run(models, min(max_steps, STEPS_PER_LAUNCH), t_stop, cfl, dt_min, dt_viscous, skin, sorted_at,
+        max_steps = min(max_steps, STEPS_PER_LAUNCH, max(1, PARTICLE_STEPS_PER_LAUNCH // self.ps.n))
+        self._run(models, max_steps, t_stop, cfl, dt_min, dt_viscous, skin, sorted_at,
                   moving, amplitude, omega)
         return (self.halted[None] - 1, self.steps[None], self.floor_steps[None], self.t[None], self.dt_done[None],
                 self.dt[None], self.drift[None])
