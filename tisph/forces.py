@@ -309,6 +309,18 @@ class Interaction:
         return acc, ti.Vector([acc.norm(), h / (c_a + visc_dt), v_a.norm()])
 
     @ti.func
+    def _no_shares(self):
+        """The shares of no particle: what `_fold` starts from."""
+        return ti.Vector([0.0, 1e30, 0.0])
+
+    @ti.func
+    def _fold(self, shares, more):
+        """Two sets of shares as one, folded as `_reduce`'s atomics fold them: a NaN in `more` is
+        dropped (a blown-up run shows as an infinite |F| or is excluded)."""
+        return ti.Vector([_larger(more[0], shares[0]), ti.select(more[1] < shares[1], more[1], shares[1]),
+                          _larger(more[2], shares[2])])
+
+    @ti.func
     def _reduce(self, shares):
         ti.atomic_max(self.acc_max[None], shares[0])
         ti.atomic_min(self.dt_cv_min[None], shares[1])
@@ -316,7 +328,7 @@ class Interaction:
 
     @ti.func
     def _finish(self, acc, visc_dt, c_a, v_a):
-        """`_finished` and `_reduce` for one particle (the gather and listed passes)."""
+        """`_finished` and `_reduce` for one particle (the gather pass)."""
         body, h = self._body_and_h()
         acc, shares = self._finished(acc, visc_dt, c_a, v_a, body, h)
         self._reduce(shares)
@@ -460,7 +472,7 @@ class Interaction:
         """`_finish` for the fluid particles of column ix, reduced over the column first."""
         ps, grid = self.ps, self.grid
         body, h = self._body_and_h()
-        column = ti.Vector([0.0, 1e30, 0.0])  # the column's (max |dv/dt|, min dt_cv, max |v|)
+        column = self._no_shares()
         for iz in range(1, grid.ncz - 1):
             c = iz * grid.ncx + ix
             for a in range(grid.start[c], grid.start[c + 1]):
@@ -469,8 +481,7 @@ class Interaction:
                     ps.acc[a] = acc
                     if ti.static(self.listing):
                         self._pad_list(a)
-                    column = ti.Vector([ti.max(column[0], shares[0]), ti.min(column[1], shares[1]),
-                                        ti.max(column[2], shares[2])])
+                    column = self._fold(column, shares)
         self._reduce(column)
 
     @ti.func
@@ -603,12 +614,9 @@ class Interaction:
     def listed_chunk(self, models: ti.template(), consts, begin, end):
         """The listed sums of particles begin, ..., end - 1, their time-step shares reduced over
         the chunk before they reach the fields: three atomics a chunk, not three a particle."""
-        shares = ti.Vector([0.0, 1e30, 0.0])
+        shares = self._no_shares()
         for a in range(begin, end):
-            share = self._listed_sums(models, consts, a)
-            # as the atomics fold: a NaN share is dropped (a blown-up run shows as an infinite |F|)
-            shares = ti.Vector([_larger(share[0], shares[0]), ti.select(share[1] < shares[1], share[1], shares[1]),
-                                _larger(share[2], shares[2])])
+            shares = self._fold(shares, self._listed_sums(models, consts, a))
         self._reduce(shares)
 
     @ti.func
@@ -629,7 +637,7 @@ class Interaction:
         xa, va = ps.state.x[a], ps.state.v[a]
         acc = ti.Vector([0.0, 0.0])
         drho = 0.0
-        shares = ti.Vector([0.0, 1e30, 0.0])
+        shares = self._no_shares()
         if active and kind_a == FLUID:
             acc, drho, visc_dt = self._listed_run(models, consts, a, xa, va, pa, True, True, tau_a, 0, 1,
                                                   self.neighbour_count[a])

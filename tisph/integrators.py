@@ -26,7 +26,9 @@ from .scene import FLUID
 
 
 @ti.func
-def _is_finite(x) -> bool:
+def is_finite(x) -> bool:
+    """Neither NaN nor beyond 1e30 (a comparison with inf would not do: Taichi's fast math lets
+    the compiler assume that no value is infinite)."""
     return x == x and ti.abs(x) < 1e30
 
 
@@ -64,8 +66,8 @@ class Integrator:
         self.ps.state.x[i], self.ps.state.v[i], self.ps.state.rho[i] = x, v, rho
         ix, iz = self.grid.cell_xz(x)
         cause = -1
-        if not (_is_finite(x[0]) and _is_finite(x[1]) and _is_finite(v[0]) and _is_finite(v[1])
-                and _is_finite(rho)):
+        if not (is_finite(x[0]) and is_finite(x[1]) and is_finite(v[0]) and is_finite(v[1])
+                and is_finite(rho)):
             cause = self.NON_FINITE
         elif not self.grid.inside(ix, iz):
             cause = self.OUT_OF_BOX

@@ -27,6 +27,7 @@ run gives the same probes with either (`tests/test_stepper.py`).
 import taichi as ti
 
 from .forces import CHUNK
+from .integrators import is_finite
 from .motion import Motion, Sinusoid
 
 STEPS_PER_LAUNCH = 64  # at most; a launch also ends at a sort, about every 10 steps at dp = 0.008
@@ -94,13 +95,6 @@ class Stepper:
         return s, v
 
     @ti.func
-    def _finite(self, x) -> bool:
-        """x (f64) is neither infinite nor NaN, from its exponent bits: Taichi's fast math lets
-        the compiler assume that no value is infinite, so a comparison with inf would not do."""
-        exponent = ti.i64(0x7FF0000000000000)
-        return ti.bit_cast(x, ti.i64) & exponent != exponent
-
-    @ti.func
     def _cells_hold(self, drift, shift, sorted_at, skin) -> bool:
         """`Solver._cells_hold`: the pairs' drift since the sort fits in the skin."""
         return 2.0 * ti.max(drift, ti.abs(shift - sorted_at)) <= skin
@@ -164,13 +158,14 @@ class Stepper:
             acc_max = ti.cast(it.acc_max[None], ti.f64)
             dt_cv = ti.cast(it.dt_cv_min[None], ti.f64)
             dt: ti.f64 = 0.0
-            if self._finite(acc_max) and self._finite(dt_cv):  # else dt is not finite, or 0
+            # dt stays 0, a hand-over to `step`, for a blown-up |F| or with no fluid (dt_cv = 1e30)
+            if is_finite(acc_max) and is_finite(dt_cv):
                 dt = cfl * dt_cv
                 if acc_max > 0.0:
                     dt = cfl * ti.min(ti.sqrt(ti.cast(self.prm.h[None], ti.f64) / acc_max), dt_cv)
                 dt = ti.min(dt, dt_viscous)
             if not dt > 0.0:
-                self._halt(BAD_TIME_STEP)  # Python's step fails it, from the same reductions
+                self._halt(BAD_TIME_STEP)  # Python's step decides, from the same reductions
             else:
                 floor = 0
                 if dt < dt_min:
