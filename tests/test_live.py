@@ -166,3 +166,119 @@ def test_bad_changes_are_refused_with_the_allowed_values(live, call, words):
         call(live)
     for w in words:
         assert w in str(e.value)
+
+
+# -- the window's sliders and layout (no display: constants and text only) -----------------
+
+def test_every_slider_range_lies_in_its_parameter_range(live):
+    from tisph.config import PARAM_BY_KEY
+    from tisph.live import window
+    from tisph.live.controller import GEOMETRY, NUMBERS
+
+    assert set(window.SLIDER_KEYS) == set(NUMBERS) | {"dp", "depth"}  # every number and geometry slider
+    caps = window.slider_caps(live)
+    assert caps == {"amplitude": pytest.approx(4 * 0.01), "depth": pytest.approx(0.9 * live.settings["tank.height"])}
+    for name, key in window.SLIDER_KEYS.items():
+        assert key == {**NUMBERS, **GEOMETRY}[name]
+        p = PARAM_BY_KEY[key]
+        lo, hi = window.slider_range(name, caps.get(name))
+        assert lo < hi
+        for v in (lo, hi):  # inside the table's range, open ends included
+            assert p.low is None or v > p.low or (v == p.low and not p.low_open), (name, v, p.allowed())
+            assert p.high is None or v < p.high or (v == p.high and not p.high_open), (name, v, p.allowed())
+        if p.high is not None and window.UI_BOUNDS[name][1] is None:
+            assert hi == p.high  # a closed range is the table's own
+        if name in window.STATIC_RANGES:
+            assert window.STATIC_RANGES[name] == (lo, hi)
+    assert window.slider_range("cfl") == (0.05, PARAM_BY_KEY["time.cfl"].high)
+
+
+def test_a_slider_bound_outside_the_table_is_clamped_and_a_missing_one_refused(monkeypatch):
+    from tisph.live import window
+
+    monkeypatch.setitem(window.UI_BOUNDS, "cfl", (0.05, 2.0))
+    assert window.slider_range("cfl") == (0.05, 1.0)  # time.cfl is (0, 1]
+    monkeypatch.setitem(window.UI_BOUNDS, "cfl", (None, 0.5))
+    with pytest.raises(ConfigError, match="time.cfl"):
+        window.slider_range("cfl")  # the table's low 0 is open: the slider needs a UI low above it
+    monkeypatch.setitem(window.UI_BOUNDS, "alpha", (None, None))
+    with pytest.raises(ValueError, match="physics.alpha"):
+        window.slider_range("alpha")  # [0, inf): no maximum to slide to
+
+
+def test_an_untouched_slider_keeps_the_exact_value():
+    """GGUI's sliders are f32: 1.3 comes back as 1.2999999523, which must not count as a change."""
+    from tisph.live.window import LiveWindow
+
+    class Widgets:
+        moved = None
+
+        def slider_float(self, label, value, lo, hi):
+            return float(np.float32(value if self.moved is None else self.moved))
+
+    w = Widgets()
+    for value in (1.3, 0.025, 0.01, 20.0):
+        assert LiveWindow._slider(None, w, "x", value, 0.0, 40.0) == value
+    w.moved = 0.1
+    assert LiveWindow._slider(None, w, "x", 1.3, 0.0, 40.0) == 0.1
+
+
+def test_the_side_panel_fits_the_default_window():
+    """From ImGui's metrics (7-px characters, 23-px widget rows, 17-px text lines), the panel's
+    widest line ends inside the window and its sub-windows stack within the window's height."""
+    from tisph.live import window as lw
+    from tisph.live.controller import GEOMETRY, NUMBERS, SWITCHES, Stats
+
+    W, H = lw.SIZE
+    assert (W, H) == (1280, 760)
+    left, right = lw.PANEL_X * W, (lw.PANEL_X + lw.PANEL_W) * W
+    assert right <= W and lw.TANK_AREA[2] <= lw.PANEL_X and lw.PLOT_AREA[2] <= lw.PANEL_X
+    text_left = left + lw.BORDER_PX + lw.PAD_PX
+    text_right = right - lw.BORDER_PX - lw.PAD_PX
+
+    def ends(line):
+        return text_left + len(line) * lw.CHAR_PX
+
+    worst = Stats(12345.678, 123456789, 12345678, 123.45e6, 1234.567, "ok", "")
+    long_message = ("live: fluid.depth = 1.035: must be below tank.height = 1.15, and the tank must "
+                    "hold the walls of 3 layers too; choose a smaller depth")
+    for colour in ("velocity", "vorticity", "pressure"):
+        for linear in (True, False):
+            for message in ("", "alpha = 0.1", long_message):
+                lines = lw.run_text(worst, colour, 123456.7, "a_long_probe_name", 0.0123456, linear, message)
+                assert len(lines) <= lw.RUN_LINES
+                for line in lines:
+                    assert ends(line) <= text_right, line
+    legend = lw.run_text(worst, "velocity", 1.0, "eta", 0.03, True, "")[3:]
+    assert any("blue" in s for s in legend) and any("grey linear" in s for s in legend)
+    assert any("dark zero" in s for s in legend)
+    # the old legend, 57 characters at 0.71 of the width, ran out of the window ("grey lin")
+    assert 0.71 * W + lw.BORDER_PX + lw.PAD_PX + 57 * lw.CHAR_PX > W
+    # widget labels and titles
+    for label in [f"{s}: {c}" for s in SWITCHES for c in ("density_diffusion", "mixing_length")] + \
+            ["Geometry (rebuilds the particles)", "Numbers (no recompile)"]:
+        assert ends(label) <= text_right, label
+
+    def height(rows, lines=0):  # title bar, padding above and below, rows, no spacing after the last
+        return 19 + 2 * 8 + rows * 23 + lines * 17 - 4
+
+    need = [height(len(SWITCHES)), height(len(NUMBERS)), height(len(GEOMETRY) + 1), height(5, lw.RUN_LINES)]
+    boxes = list(lw.LiveWindow._panels(None))
+    assert [b[0] for b in boxes] == ["Models", "Numbers (no recompile)", "Geometry (rebuilds the particles)", "Run"]
+    for (title, x, y, w, h), px in zip(boxes, need):
+        assert (x, w) == (lw.PANEL_X, lw.PANEL_W)
+        assert h * H >= px, title  # no scroll bar
+    assert boxes[0][2] == 0.0 and all(a[2] + a[4] == pytest.approx(b[2]) for a, b in zip(boxes, boxes[1:]))
+    assert (boxes[-1][2] + boxes[-1][4]) * H <= H
+
+
+def test_the_plot_lines_are_told_apart():
+    from tisph.live import window as lw
+
+    def apart(a, b):
+        return max(abs(x - y) for x, y in zip(a, b))
+
+    assert apart(lw.AXIS_COLOUR, lw.LINEAR_COLOUR) >= 0.3  # the zero line is not the linear theory's grey
+    assert apart(lw.AXIS_COLOUR, lw.SPH_COLOUR) >= 0.3 and apart(lw.LINEAR_COLOUR, lw.SPH_COLOUR) >= 0.3
+    assert max(lw.AXIS_COLOUR) < min(lw.LINEAR_COLOUR)  # darker
+    assert 1.0 / lw.SIZE[1] < lw.AXIS_WIDTH < lw.SPH_WIDTH < lw.LINEAR_WIDTH  # thin, yet at least a pixel

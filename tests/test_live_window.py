@@ -5,6 +5,7 @@ import subprocess
 import sys
 import textwrap
 
+import numpy as np
 import pytest
 
 from tisph.render.detect import vulkan_status
@@ -64,6 +65,25 @@ def test_live_window_runs_switches_and_saves_a_screenshot(tmp_path):
     assert (tank.std(axis=(0, 1)) > 10).all()  # particles drawn, not a blank canvas
     panel = image[:, int(0.72 * 1280):, :3]
     assert panel.mean() < 128  # the dark widget panels are there
+    from tisph.live import window as lw
+
+    W, H = lw.SIZE
+    rgb = image[..., :3].astype(int)
+    # No text in the panel's right padding (the old legend ran on to the edge, "grey lin").
+    rows = rgb[:, int(lw.PANEL_X * W) + 3].max(axis=1) < 100  # rows covered by a panel
+    assert rows.mean() > 0.95
+    edge = rgb[rows, W - 2 - lw.PAD_PX: W - 2]
+    assert not (edge.min(axis=2) > 200).any(), "text runs into the panel's right edge"
+
+    def near(pixels, colour):
+        return (np.abs(pixels - np.array(colour) * 255).max(axis=-1) <= 12).sum()
+
+    x0, y0, x1, y1 = lw.PLOT_AREA
+    plot = rgb[int(H * (1 - y1)): int(H * (1 - y0)), int(W * x0): int(W * x1)]
+    zero = rgb[round(H * (1 - (y0 + y1) / 2)) - 2: round(H * (1 - (y0 + y1) / 2)) + 2, int(W * x0): int(W * x1)]
+    assert near(zero, lw.AXIS_COLOUR) > 0.5 * zero.shape[1]  # the zero line, in its own dark grey
+    assert near(plot, lw.LINEAR_COLOUR) > 100 and near(plot, lw.SPH_COLOUR) > 100  # both curves drawn
+    assert near(zero, lw.LINEAR_COLOUR) < 0.5 * zero.shape[1]  # the zero line is not the linear grey
 
 
 def test_live_command_without_a_display_says_so_in_one_line(tmp_path, capsys, monkeypatch):
