@@ -28,8 +28,9 @@ def test_run_writes_probes_and_summary(tmp_path):
     assert float(rows[1][1]) == pytest.approx(0.025)  # tank_x = A cos(0)
     summary = json.loads((out / "summary.json").read_text())
     for key in ("scene", "particles_fluid", "particles_boundary", "steps", "t_end", "wall_s", "compile_s",
-                "particle_steps_per_s", "status", "arch", "precision"):
+                "particle_steps_per_s", "status", "arch", "precision", "source_hash"):
         assert key in summary, key
+    assert len(summary["source_hash"]) == 16 and int(summary["source_hash"], 16) >= 0  # tisph.files.source_hash
     assert summary["status"] == "ok" and summary["arch"] == "cpu" and summary["precision"] == "f64"
     assert summary["scene"] == "sloshing_v1" and summary["settings"]["physics.alpha"] == 0.02
     n = summary["particles_fluid"] + summary["particles_boundary"]

@@ -10,24 +10,11 @@ from __future__ import annotations
 
 import taichi as ti
 
-from .config import ConfigError
+from . import archs
 
-ARCHS = ("cpu", "cuda")
-PRECISIONS = ("f64", "f32")
+ARCHS, PRECISIONS = archs.ARCHS, archs.PRECISIONS  # the values offered live in tisph.archs (no Taichi there)
+cuda_available = archs.cuda_available
 _current: tuple[str, str] | None = None
-
-
-def cuda_available() -> bool:
-    """True where a CUDA driver is present and Taichi can use it."""
-    import ctypes.util
-
-    if ctypes.util.find_library("cuda") is None:  # no driver: do not let Taichi probe (it logs)
-        return False
-    try:
-        from taichi.lang.misc import is_arch_supported
-        return bool(is_arch_supported(ti.cuda))
-    except Exception:  # older or stripped builds
-        return False
 
 
 def init(arch: str = "cpu", precision: str = "f64", **taichi_options) -> None:
@@ -35,14 +22,9 @@ def init(arch: str = "cpu", precision: str = "f64", **taichi_options) -> None:
 
     `taichi_options` go to `ti.init` on a first start (the profile benchmark's kernel profiler)."""
     global _current
-    if arch not in ARCHS:
-        raise ConfigError(f"--arch {arch!r}: must be one of {', '.join(ARCHS)}")
-    if precision not in PRECISIONS:
-        raise ConfigError(f"--precision {precision!r}: must be one of {', '.join(PRECISIONS)}")
     if _current == (arch, precision):
         return
-    if arch == "cuda" and not cuda_available():
-        raise ConfigError("--arch cuda: CUDA is not available on this machine; --arch cpu works")
+    archs.check(arch, precision)  # ConfigError for a value not offered, or CUDA where it is missing
     if _current is not None:
         ti.reset()
     ti.init(arch=getattr(ti, arch), default_fp=getattr(ti, precision), default_ip=ti.i32,

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import signal
 import sys
 import time
@@ -26,18 +25,13 @@ from pathlib import Path
 
 from . import __version__
 from .config import Probe, Settings
+from .files import source_hash, write_atomic
 from .snapshots import (CHECKPOINT, SNAPSHOTS, XDMF, SnapshotError, SnapshotWriter, load_checkpoint,
                         save_checkpoint)
 from .solver import Solver
 
 RUN_FILES = ("probes.csv", "summary.json", SNAPSHOTS, CHECKPOINT)
 EPS = 1e-12
-
-
-def write_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
 
 
 class Progress:
@@ -252,6 +246,7 @@ class Run:
         wall_s = book["wall_s"]
         return {
             "scene": s["scene.name"], "scene_file": s.source, "version": __version__,
+            "source_hash": source_hash(),
             "status": status, "reason": solver.reason or (f"signal {self.signal_received}"
                                                            if status == "interrupted" else ""),
             "arch": self.arch, "precision": self.precision, "dp": s.dp, "h": s.h, "c0": s.c0,
