@@ -10,7 +10,7 @@ ratios measured in one run on one machine.
 import argparse
 import sys
 
-from tisph.bench import add_arguments, command
+from tisph.cli.bench import add_arguments, command
 from tisph.config import ConfigError
 
 

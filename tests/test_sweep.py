@@ -6,9 +6,11 @@ import struct
 
 import pytest
 
+import tisph.sweep as engine
 from tisph.cli import main
 from tisph.config import PARAMS, ConfigError
-from tisph.sweep import parse_vary, plan, toml_value
+from tisph.files import source_hash
+from tisph.sweep_plan import parse_vary, plan, toml_value
 
 from conftest import SCENES
 
@@ -68,6 +70,25 @@ def test_resume_reruns_only_the_missing_case(swept, tmp_path):
     assert rows[gone]["ran_now"] == "True" and rows[gone]["status"] == "ok"
     assert rows[kept]["ran_now"] == "False"
     assert (out / "cases" / kept / "summary.json").stat().st_mtime_ns == before[kept]  # not rerun
+
+
+def test_a_case_of_other_code_is_not_reused(swept, tmp_path, monkeypatch):
+    """The code's source hash is part of a case's id, and a finished case whose summary.json records
+    another hash (a run of other code) runs again; the other case is reused."""
+    a = plan(SCENE, {}, [("resolution.dp", [0.05])], tmp_path, "cpu", "f64")[0]
+    b = plan(SCENE, {}, [("resolution.dp", [0.05])], tmp_path, "cpu", "f64", source="0" * 16)[0]
+    assert a.source == source_hash() and b.source == "0" * 16 and a.id != b.id and a.dir != b.dir
+    out = tmp_path / "other_code"
+    shutil.copytree(swept, out)
+    other, kept = (out / "cases" / r["case"] for r in table(out))
+    summary = json.loads((other / "summary.json").read_text())
+    assert len(summary["source_hash"]) == 16
+    (other / "summary.json").write_text(json.dumps({**summary, "source_hash": "0" * 16}))
+    ran = []
+    monkeypatch.setattr(engine, "run_local", lambda jobs, workers, done: ran.extend(j["dir"] for j in jobs))
+    assert sweep("--vary", "resolution.dp=0.05,0.04", "--workers", "2", "--out", out) == 1  # it did not run here
+    assert ran == [str(other)]
+    assert {r["case"]: r["ran_now"] for r in table(out)} == {other.name: "False", kept.name: "False"}
 
 
 def test_finest_and_csv_references_score_cached_runs(swept, tmp_path):

@@ -3,50 +3,25 @@
 `choose_scoring` checks the reference options against the scene before anything
 runs; `score_cases` scores each finished case's probe series (`tisph.scoring`);
 `rows` / `write_csv` make the table; `charts` draws speed_accuracy.png and
-probes.png (`tisph.plots`, where matplotlib is installed).
+probes.png (`tisph.plots`, where matplotlib is installed); `report` does all of it
+for a swept plan.
 """
 from __future__ import annotations
 
 import csv
 import io
 import math
-import os
-import sys
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from . import scoring
 from .config import ConfigError, Settings
-
-if TYPE_CHECKING:
-    from .sweep import Case
+from .files import write_atomic
+from .sweep_plan import Case, fmt, say, short
 
 REFERENCE_WORDS = ("auto", "linear", "finest")
-
-
-def say(text: str) -> None:
-    """Progress and notices go to stderr."""
-    print(text, file=sys.stderr, flush=True)
-
-
-def short(key: str) -> str:
-    """A key without its section: resolution.dp -> dp."""
-    return key.split(".", 1)[1]
-
-
-def fmt(value: Any) -> str:
-    """A setting as shown in labels: 0.02, true, sps."""
-    return f"{value:g}" if isinstance(value, float) else str(value).lower() if isinstance(value, bool) else str(value)
-
-
-def write_atomic(path: Path, text: str) -> None:
-    """Write to a temporary name, then rename (as tisph.runner.write_atomic, which would load Taichi)."""
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
 
 
 # -- scoring --------------------------------------------------------------------------
@@ -156,6 +131,16 @@ def score_cases(cases: list[Case], sc: Scoring) -> None:
         c.result["score"] = scoring.score(*series, ref, window)
 
 
+def report(out_dir: Path, cases: list[Case], sc: Scoring, metric: str, varied_keys: list[str], title: str) -> None:
+    """Score the cases, write DIR/sweep.csv and the charts, print the table."""
+    score_cases(cases, sc)
+    table = rows(cases, sc, metric)
+    write_csv(out_dir / "sweep.csv", table, varied_keys)
+    written = charts(out_dir, cases, sc, metric, title)
+    say(f"sweep: wrote {out_dir / 'sweep.csv'}" + "".join(f", {p}" for p in written))
+    print_table(table, varied_keys)
+
+
 # -- the table and the charts ---------------------------------------------------------------
 SUMMARY_COLUMNS = ("status", "reason", "particles", "steps", "t_end", "wall_s", "compile_s",
                    "particle_steps_per_s", "bytes_per_particle")
@@ -205,7 +190,7 @@ def charts(out_dir: Path, cases: list[Case], sc: Scoring, metric: str, title: st
     try:
         from . import plots
     except ImportError:
-        say("sweep: matplotlib is not installed (pip install 'tisph[plot]'): no charts written")
+        say("sweep: matplotlib is not installed (pip install matplotlib): no charts written")
         return []
     written = []
     points = []

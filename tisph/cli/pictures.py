@@ -2,9 +2,9 @@
 
 `add_run_options` adds the frame options to `tisph run`; `recorder_for` turns them
 into a `FrameRecorder` (checked before anything is written); `register` adds the
-`compare` and `doctor` subcommands and returns their functions by name.  Nothing
-here imports Taichi, Pillow or imageio until a command needs them, so a run
-without --render pays nothing.
+`compare` and `doctor` subcommands and returns their functions by name.  The
+drawing is tisph.render's.  Nothing here imports Taichi, Pillow or imageio until a
+command needs them, so a run without --render pays nothing.
 """
 from __future__ import annotations
 
@@ -14,7 +14,9 @@ import os
 import sys
 from pathlib import Path
 
-from ..config import ConfigError, parse_override
+from .. import archs
+from ..config import ConfigError
+from .options import EXIT_UNSTABLE, add_set, add_target, overrides
 
 QUANTITY_NAMES = ("velocity", "vorticity")
 RENDERERS = ("auto", "ggui", "fallback")
@@ -73,7 +75,7 @@ def recorder_for(args, out_dir: Path, arch: str):
     """A FrameRecorder for `tisph run`, or None.  A resumed run carries on with its stored frame settings."""
     stored = None
     if args.resume:
-        from .video import FrameRecorder
+        from ..render.video import FrameRecorder
 
         stored = FrameRecorder.stored(out_dir)
         if stored is not None:
@@ -87,8 +89,8 @@ def recorder_for(args, out_dir: Path, arch: str):
     if quantity is None:
         return None
     _needs_picture_packages("--render", video=True)
-    from . import detect
-    from .video import FrameRecorder
+    from ..render import detect
+    from ..render.video import FrameRecorder
 
     fps = args.fps or (stored or {}).get("fps") or 30.0
     color_max = args.color_max if args.color_max is not None else (stored or {}).get("color_max")
@@ -106,19 +108,15 @@ def _add_compare(sub) -> None:
     c.add_argument("--color", default="velocity", metavar="velocity|vorticity", help="colouring (default velocity)")
     c.add_argument("--out", help="the picture to write (.png)")
     c.add_argument("--dp", type=float, help="particle spacing for scene files, m")
-    c.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
-                   help="override a scene key of the scene files (repeatable)")
-    c.add_argument("--arch", default="cpu", help="cpu (default) or cuda, for scene files")
-    c.add_argument("--precision", default="f64", help="f64 (default) or f32, for scene files")
+    add_set(c, "override a scene key of the scene files (repeatable)")
+    add_target(c, what=", for scene files")
     c.add_argument("--color-max", type=float, metavar="VALUE", help="fix the colour range (default: automatic)")
     c.add_argument("--renderer", metavar="auto|ggui|fallback", help="default auto, or $TISPH_RENDERER")
 
 
 def cmd_compare(args) -> int:
-    from .. import backend
-    from .compare import RunFailed, colour_range, resolve, shared_view, state_of
-
     _check_colour_options(args, "color")
+    archs.check(args.arch, args.precision, device=False)  # CUDA itself: when Taichi starts, below
     if len(args.runs) < 2:
         raise ConfigError("compare: give at least two scene files or run directories")
     if args.at is None or not args.at >= 0:
@@ -131,24 +129,23 @@ def cmd_compare(args) -> int:
     parent = next(p for p in (out.parent, *out.parent.parents) if p.exists() or p == Path("."))
     if not parent.is_dir() or not os.access(parent, os.W_OK):
         raise ConfigError(f"--out {out}: {parent} is not a writable directory")
-    overrides = dict(parse_override(item) for item in args.set)
-    if args.dp is not None:
-        overrides["resolution.dp"] = args.dp
-    sources = [resolve(a, args.at, overrides) for a in args.runs]
-    if overrides and all(s.settings is None for s in sources):
+    from .. import backend
+    from ..render.compare import RunFailed, colour_range, resolve, shared_view, state_of
+
+    scene_overrides = overrides(args)
+    sources = [resolve(a, args.at, scene_overrides) for a in args.runs]
+    if scene_overrides and all(s.settings is None for s in sources):
         raise ConfigError("--dp, --set: apply to scene files; every argument is a finished run")
     _needs_picture_packages("compare", video=False)
     backend.init(args.arch, args.precision)
-    from . import detect
-    from .frame import render, save_png
+    from ..render import detect
+    from ..render.frame import render, save_png
 
     renderer = detect.choose(args.arch, args.renderer)
     try:
         states = [state_of(s, args.at, args.arch, args.precision) for s in sources]
     except RunFailed as e:
         print(f"tisph: {e}", file=sys.stderr)
-        from ..cli import EXIT_UNSTABLE
-
         return EXIT_UNSTABLE
     shared_view(states)
     lo, hi = colour_range(states, args.color, args.color_max)
@@ -163,18 +160,14 @@ def cmd_compare(args) -> int:
 # -- tisph doctor ---------------------------------------------------------------
 def cmd_doctor(args) -> int:
     """What works here: archs, the renderer, video encoding."""
-    from .doctor import report
+    from ..render.doctor import report
 
     print(report())
     return 0
 
 
-COMMANDS = {"compare": cmd_compare, "doctor": cmd_doctor}
-
-
-def register(parser) -> dict:
-    """Add `compare` and `doctor` to tisph's parser; returns {name: function(args) -> int}."""
-    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+def register(sub) -> dict:
+    """Add `compare` and `doctor` to tisph's subcommands; returns {name: function(args) -> int}."""
     _add_compare(sub)
     sub.add_parser("doctor", help="which archs (cpu, cuda) and which renderer (GGUI or fallback) work here")
-    return COMMANDS
+    return {"compare": cmd_compare, "doctor": cmd_doctor}
