@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from tisph import kernels
+from tisph.models import Kernel, kernels
 
 DP = 0.01
 H = 0.91924 * np.sqrt(2.0) * DP
@@ -16,7 +16,7 @@ def lattice(offset=(0.0, 0.0)):
     return pts
 
 
-@pytest.mark.parametrize("name", sorted(kernels.BY_NAME))
+@pytest.mark.parametrize("name", [k.value for k in Kernel])
 @pytest.mark.parametrize("offset", [(0.0, 0.0), (0.3, 0.1), (0.5, 0.5)])
 def test_partition_of_unity(name, offset):
     r = np.linalg.norm(lattice(offset), axis=1)
@@ -25,7 +25,7 @@ def test_partition_of_unity(name, offset):
     assert np.sum(w) * DP * DP == pytest.approx(1.0, abs=1.5e-2)
 
 
-@pytest.mark.parametrize("name", sorted(kernels.BY_NAME))
+@pytest.mark.parametrize("name", [k.value for k in Kernel])
 def test_zero_gradient_sum_and_linear_consistency_on_lattice(name):
     r_vec = lattice()  # x_a - x_b for a particle at a lattice site
     r = np.linalg.norm(r_vec, axis=1)
@@ -39,7 +39,7 @@ def test_zero_gradient_sum_and_linear_consistency_on_lattice(name):
     assert moment == pytest.approx(np.eye(2), abs=3e-2)  # Wendland 0.974, cubic 1.011 at h = 1.3 dp
 
 
-@pytest.mark.parametrize("name", sorted(kernels.BY_NAME))
+@pytest.mark.parametrize("name", [k.value for k in Kernel])
 def test_positive_compact_and_decreasing(name):
     r = np.linspace(0.0, 2.5 * H, 501)
     w, f = kernels.evaluate(name, r, H)
@@ -56,7 +56,7 @@ def test_positive_compact_and_decreasing(name):
 
 def test_normalisation_constants_integrate_to_one():
     """Radial quadrature of W over the plane: 2 pi int_0^2h W r dr = 1."""
-    for name in kernels.BY_NAME:
+    for name in Kernel:
         r = np.linspace(0.0, 2.0 * H, 20001)
         w, _ = kernels.evaluate(name, r, H)
         assert np.trapezoid(2 * np.pi * r * w, r) == pytest.approx(1.0, rel=1e-6)

@@ -13,7 +13,7 @@ PACKAGE = ROOT / "tisph"
 MAX_LINES = 400
 # Modules known to be longer while they are split: this set may only shrink (take a module off
 # once it fits; one that is gone, split into a package, needs taking off too).
-LONG_MODULES = {"tisph/forces.py"}
+LONG_MODULES: set[str] = set()
 
 
 def module_name(path: Path) -> str:

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from tisph.config import ConfigError, settings_from_dict
-from tisph.integrators import Symplectic, Verlet
+from tisph.stepping.integrators import Symplectic, Verlet
 from tisph.live.controller import Controller
 from tisph.live.motion import AdjustableSinusoid
 from tisph.motion import Sinusoid
@@ -87,7 +87,7 @@ def test_numbers_change_without_a_new_model_combination(live):
     c.set_number("coefsound", 10.0)
     assert c.solver.prm.get("c0") == pytest.approx(10.0 * math.sqrt(9.81 * 0.2))
     c.solver.measure()
-    dt_a = c.solver.interaction.time_step(c.settings["time.cfl"])
+    dt_a = c.solver.cfl_time_step()
     c.set_number("cfl", 0.1)
     steps(c, 1)
     assert c.solver.dt == pytest.approx(dt_a * 0.1 / 0.2, rel=1e-6)  # forces of that state: same limits

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from tisph import eos
+from tisph.models import Eos, eos
 from tisph.config import load_settings, settings_from_dict
 from tisph.scene import BAFFLE, FLUID, WALL, build_particles
 
@@ -73,4 +73,4 @@ def test_initial_density_is_hydrostatic():
     pressure = b * ((p.rho[fluid] / 1000.0) ** 7 - 1.0)
     np.testing.assert_allclose(pressure, 1000.0 * 9.81 * (0.2 - p.x[fluid, 1]), rtol=1e-9)
     assert np.all(p.rho >= 1000.0)
-    assert eos.density_for_pressure(eos.LINEAR, 981.0, 1000.0, 10.0, 7.0) == pytest.approx(1009.81)
+    assert eos.density_for_pressure(Eos.LINEAR, 981.0, 1000.0, 10.0, 7.0) == pytest.approx(1009.81)

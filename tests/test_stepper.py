@@ -8,7 +8,7 @@ to round-off, failures included.
 import numpy as np
 import pytest
 
-from tisph import stepper
+from tisph.stepping import stepper
 from tisph.solver import Solver
 
 STEPS = 150

@@ -4,7 +4,7 @@ import pytest
 
 from tisph.scene import FLUID
 from tisph.solver import Solver
-from tisph.turbulence import sps_delta
+from tisph.models.turbulence import sps_delta
 
 COLLAPSE = {"depth": 0.15, "x_min": 0.0, "x_max": 0.15}
 LAMINAR = {"viscosity": "laminar", "nu": 1e-5}

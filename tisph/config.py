@@ -15,6 +15,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .models import DensityDiffusion, Eos, Kernel, Turbulence, Viscosity, words
+
 
 class ConfigError(ValueError):
     """A scene or command-line setting is wrong; the message is one line for the user."""
@@ -115,21 +117,21 @@ PARAMS: tuple[Param, ...] = (
     P("physics", "gamma", float, 7.0, "", 1.0, None, doc="Tait exponent"),
     P("physics", "coefsound", float, 20.0, "", 0.0, None, low_open=True,
       doc="c0 = coefsound sqrt(g h_swl)"),
-    P("physics", "kernel", str, "wendland", choices=("wendland", "cubic"), doc="smoothing kernel"),
-    P("physics", "eos", str, "tait", choices=("tait", "linear"), doc="equation of state"),
-    P("physics", "viscosity", str, "artificial", choices=("artificial", "laminar"),
+    P("physics", "kernel", str, "wendland", choices=words(Kernel), doc="smoothing kernel"),
+    P("physics", "eos", str, "tait", choices=words(Eos), doc="equation of state"),
+    P("physics", "viscosity", str, "artificial", choices=words(Viscosity),
       doc="artificial (Monaghan 1992, alpha) or laminar (Lo & Shao 2002, nu)"),
     P("physics", "alpha", float, 0.01, "", 0.0, None, doc="Monaghan artificial viscosity"),
     P("physics", "visco_bound_factor", float, 1.0, "", 0.0, None,
       doc="multiplies alpha or nu for fluid-boundary pairs (DualSPHysics ViscoBoundFactor)"),
     P("physics", "nu", float, 1e-6, "m^2/s", 0.0, None, doc="kinematic viscosity of the laminar model"),
-    P("physics", "turbulence", str, "none", choices=("none", "sps", "mixing_length"),
+    P("physics", "turbulence", str, "none", choices=words(Turbulence),
       doc="eddy viscosity on top of the viscosity model: none, SPS (Dalrymple & Rogers 2006) "
           "or the mixing-length model (the thesis' RANS)"),
     P("physics", "cs", float, 0.12, "", 0.0, None, doc="Smagorinsky constant C_s of sps and mixing_length"),
     P("physics", "ci", float, 0.0066, "", 0.0, None, doc="isotropic (Blin) constant C_I of sps"),
     P("physics", "body_force_x", float, 0.0, "m/s^2", doc="uniform acceleration along x (drives channel flow)"),
-    P("physics", "density_diffusion", str, "molteni", choices=("none", "molteni", "fourtakas"),
+    P("physics", "density_diffusion", str, "molteni", choices=words(DensityDiffusion),
       doc="density diffusion: none, Molteni & Colagrossi 2009, or Fourtakas et al. 2019"),
     P("physics", "delta", float, 0.1, "", 0.0, None, doc="delta-SPH coefficient"),
     P("time", "t_end", float, 10.0, "s", 0.0, None, low_open=True, doc="simulated time"),

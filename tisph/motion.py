@@ -22,6 +22,12 @@ class Motion:
         """(min S, max S) over [0, t_end], for sizing the neighbour grid."""
         return 0.0, 0.0
 
+    def launch_form(self):
+        """(moving, amplitude, omega) by which a fused launch (`stepping.stepper`) computes this
+        motion in a kernel, or None: the solver then steps from Python.  A subclass that moves
+        otherwise (overrides `position` or `velocity`) gets None unless it says how."""
+        return (0, 0.0, 0.0) if _moves_as(self, Motion) else None
+
 
 class Sinusoid(Motion):
     """S(t) = A cos(2 pi t / T), the thesis' convention: the tank starts at rest at x = A."""
@@ -38,6 +44,9 @@ class Sinusoid(Motion):
 
     def extent(self, t_end: float) -> tuple[float, float]:
         return -self.amplitude, self.amplitude
+
+    def launch_form(self):
+        return (1, self.amplitude, self.omega) if _moves_as(self, Sinusoid) else None
 
 
 class Table(Motion):
@@ -91,6 +100,12 @@ class Table(Motion):
         if np.any(np.diff(data[:, 0]) <= 0):
             raise ConfigError(f"{key} = {str(path)!r}: times must increase strictly from row to row")
         return cls(data[:, 0], data[:, 1])
+
+
+def _moves_as(motion: Motion, cls: type) -> bool:
+    """Whether `motion`'s S(t) and dS/dt are `cls`'s own."""
+    kind = type(motion)
+    return kind.position is cls.position and kind.velocity is cls.velocity
 
 
 def motion_from_settings(s: Settings) -> Motion:

@@ -21,7 +21,7 @@ import numpy as np
 import taichi as ti
 from taichi.lang.util import to_numpy_type
 
-from . import kernels
+from .models import kernels
 from .config import Probe
 from .scene import FLUID
 

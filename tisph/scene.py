@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import eos
+from .models import Eos, eos
 from .config import Settings
 
 FLUID, WALL, BAFFLE = 0, 1, 2
@@ -127,5 +127,5 @@ def hydrostatic_density(s: Settings, x: np.ndarray, kind: np.ndarray, still_leve
     beside = (x[:, 0] >= v["fluid.x_min"] - reach) & (x[:, 0] <= s.fluid_x_max + reach)
     depth = np.where((kind == FLUID) | beside, depth, 0.0)
     p = v["physics.rho0"] * v["physics.gravity"] * depth
-    rho = eos.density_for_pressure(eos.BY_NAME[v["physics.eos"]], p, v["physics.rho0"], s.c0, v["physics.gamma"])
+    rho = eos.density_for_pressure(Eos(v["physics.eos"]), p, v["physics.rho0"], s.c0, v["physics.gamma"])
     return np.maximum(rho, v["physics.rho0"])

@@ -5,17 +5,18 @@ import math
 
 import numpy as np
 
-from . import backend, turbulence
+from . import backend
 from .config import Settings
-from .forces import LAMINAR, Interaction, Models, RuntimeParams
+from .forces import Interaction, RuntimeParams
 from .grid import Grid
-from .integrators import Integrator, Symplectic, Verlet
+from .models import Models, turbulence, viscosity
 from .motion import Motion, motion_from_settings
 from .particles import Particles
 from .probes import ProbeSet
 from .scene import build_particles
-from .stepper import BAD_TIME_STEP, EXCLUDED_PARTICLES, SORT_DUE_MID_STEP, STEPS_PER_LAUNCH, Stepper, \
-    motion_coefficients
+from .stepping.integrators import Integrator, Symplectic, Verlet
+from .stepping.rules import cells_hold, cfl_time_step
+from .stepping.stepper import BAD_TIME_STEP, EXCLUDED_PARTICLES, SORT_DUE_MID_STEP, STEPS_PER_LAUNCH, Stepper
 
 
 # On CPU a parallel loop costs ~0.1 ms to dispatch (thread-pool wake-ups, measured on a
@@ -178,18 +179,25 @@ class Solver:
         """
         if self._sorted_at is None or self._sorted_at[1] != self.particles.restores:
             return False
-        return 2.0 * max(self._drift, abs(shift - self._sorted_at[0])) <= self.skin
+        return bool(cells_hold(self._drift, shift, self._sorted_at[0], self.skin))
+
+    def cfl_time_step(self) -> float:
+        """The time step the last force evaluation allows (`stepping.rules.cfl_time_step`)."""
+        it = self.interaction
+        return float(cfl_time_step(self.settings["time.cfl"], self.prm.get("h"), float(it.acc_max[None]),
+                                   float(it.dt_cv_min[None]), self._viscous_limit()))
 
     def _time_step(self) -> float:
-        dt = self.interaction.time_step(self.settings["time.cfl"])
-        if self.models.viscosity == LAMINAR and self.prm.get("nu") > 0:  # viscous diffusion (Morris et al. 1997)
-            dt = min(dt, 0.125 * self.settings.h ** 2 / self.prm.get("nu"))
+        dt = self.cfl_time_step()
         if not math.isfinite(dt) or dt <= 0.0:
             return float("nan")
         if dt < self.dt_min:
             self.dt_floor_steps += 1
             return self.dt_min
         return dt
+
+    def _viscous_limit(self) -> float:
+        return viscosity.time_step_limit(self.models.viscosity, self.settings.h, self.prm.get("nu"))
 
     def step(self) -> bool:
         """One time step (DualSPHysics' ComputeStep_Sym or _Ver); False once the run is unstable."""
@@ -231,14 +239,13 @@ class Solver:
         motion; otherwise, and for the step of a sort, this is `step()`."""
         if self.status != "ok":
             return False
-        if (self._forces_fresh or motion_coefficients(self.motion) is None
-                or not isinstance(self.integrator, Symplectic) or self.models.turbulence != turbulence.NO_TURBULENCE
+        if (self._forces_fresh or self.motion.launch_form() is None
+                or not isinstance(self.integrator, Symplectic) or self.models.turbulent
                 or not self.interaction.has_list or not self._cells_hold(self.motion.position(self.t))):
             return self.step()
         if self._stepper is None:
             self._stepper = Stepper(self.particles, self.interaction, self.integrator, self.prm, self._serial)
-        nu = self.prm.get("nu")
-        dt_viscous = 0.125 * self.settings.h ** 2 / nu if self.models.viscosity == LAMINAR and nu > 0 else 1e300
+        dt_viscous = min(self._viscous_limit(), 1e300)
         why, steps, floor_steps, t, dt_done, dt, self._drift = self._stepper.run(
             self.models, self.t, self._drift, t_stop, max_steps, self.settings["time.cfl"], self.dt_min, dt_viscous,
             self.skin, self._sorted_at[0], self.motion)

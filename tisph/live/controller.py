@@ -18,7 +18,7 @@ import time
 from dataclasses import dataclass
 
 from ..config import PARAM_BY_KEY, ConfigError, Settings, settings_from_dict
-from ..forces import Models
+from ..models import Models
 from ..linear_sloshing import LinearSloshing
 from ..solver import Solver
 from .motion import AdjustableSinusoid

@@ -10,7 +10,7 @@ particles moved off the canvas.
 import numpy as np
 import taichi as ti
 
-from .. import kernels
+from ..models import kernels
 from ..render import colormaps
 from ..scene import BAFFLE, FLUID, WALL
 

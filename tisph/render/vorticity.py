@@ -3,7 +3,7 @@
     omega_a = sum_b V_b  grad_a W_ab x (v_b - v_a),      V_b = m_b / rho_b,
 
 the z-component of the curl in 2-D, with grad_a W_ab = F(r_ab) (x_a - x_b) from
-`tisph.kernels` and the 2-D cross product  g x u = g_x u_y - g_y u_x.  SPEC section 7
+`tisph.models.kernels` and the 2-D cross product  g x u = g_x u_y - g_y u_x.  SPEC section 7
 writes the same sum as (v_b - v_a) x grad W_ab with the gradient taken at b
 (grad_b W_ab = -grad_a W_ab); with that reading, and in this order, a solid-body
 rotation v = Omega (-z, x) gives omega = 2 Omega, as SPEC's check asks (the
@@ -26,7 +26,7 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from .. import kernels
+from ..models import kernels
 
 DET_MIN = 0.05  # det M below this (1 in the bulk): too few neighbours to invert M
 
@@ -72,7 +72,7 @@ def vorticity(x: np.ndarray, v: np.ndarray, rho: np.ndarray, mass: float, h: flo
     """omega (1/s) at each of the given (fluid) particles; x, v (N, 2) in m, m/s; rho (N,) kg/m^3.
 
     `mass` is the particle mass (kg per metre of depth, rho0 dx dz), `h` the smoothing
-    length (m) and `kernel` a name in `tisph.kernels.BY_NAME`.
+    length (m) and `kernel` a name in `tisph.models.Kernel`.
 
     One pass accumulates, per particle a (d_ab = x_b - x_a, g_ab = grad_a W_ab),
 

@@ -26,8 +26,12 @@ when a model is on.
 
 import taichi as ti
 
-NO_TURBULENCE, SPS, MIXING_LENGTH = 0, 1, 2
-BY_NAME = {"none": NO_TURBULENCE, "sps": SPS, "mixing_length": MIXING_LENGTH}
+from . import Turbulence
+
+
+def stress_field(real, n: int):
+    """The field a model needs: T = tau / rho (xx, xz, zz) per particle."""
+    return ti.Vector.field(3, real, n)
 
 
 def sps_delta(dp: float) -> float:
@@ -42,13 +46,20 @@ def stress(model: ti.template(), grad, cs, ci, delta, h):
     s_xz = 0.5 * (grad[0, 1] + grad[1, 0])
     s2 = 2.0 * (s_xx * s_xx + s_zz * s_zz + 2.0 * s_xz * s_xz)  # |S|^2
     length = cs * h
-    if ti.static(model == SPS):
+    if ti.static(model == Turbulence.SPS):
         length = cs * delta
     nu_t = length * length * ti.sqrt(s2)
     iso = -2.0 / 3.0 * nu_t * (s_xx + s_zz)
-    if ti.static(model == SPS):
+    if ti.static(model == Turbulence.SPS):
         iso -= 2.0 / 3.0 * ci * delta * delta * s2
     return ti.Vector([2.0 * nu_t * s_xx + iso, 2.0 * nu_t * s_xz, 2.0 * nu_t * s_zz + iso])
+
+
+@ti.func
+def momentum(m, f, t_a, t_b, r):
+    """The pair's term m (T_a / rho_a + T_b / rho_b) . grad W_ab, given T / rho of both and
+    grad W_ab = f r (DualSPHysics' symmetric form of the thesis' eq. 2.18)."""
+    return m * f * dot(t_a + t_b, r)
 
 
 @ti.func

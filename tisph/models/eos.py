@@ -8,9 +8,7 @@ Linear (the thesis' eq. 2.7 prints P = c0^2 rho, a typo; see SPEC section 3):
 """
 import taichi as ti
 
-TAIT = 0
-LINEAR = 1
-BY_NAME = {"tait": TAIT, "linear": LINEAR}
+from . import Eos
 
 
 @ti.func
@@ -24,7 +22,7 @@ def pressure_and_sound_of_ratio(eos: ti.template(), gamma_is_7: ti.template(), x
     """(P, c) at density rho = x rho0: for gamma = 7 with neither division nor root, so that
     the CPU's listed pair loop can afford it for every partner."""
     p, c = 0.0, c0
-    if ti.static(eos == TAIT):
+    if ti.static(eos == Eos.TAIT):
         b = c0 * c0 * rho0 / gamma
         if ti.static(gamma_is_7):
             x3 = x * x * x
@@ -39,9 +37,9 @@ def pressure_and_sound_of_ratio(eos: ti.template(), gamma_is_7: ti.template(), x
     return p, c
 
 
-def density_for_pressure(eos: int, p, rho0: float, c0: float, gamma: float):
+def density_for_pressure(eos: Eos, p, rho0: float, c0: float, gamma: float):
     """Inverse of P(rho) (numpy), for the hydrostatic initial state."""
-    if eos == TAIT:
+    if eos == Eos.TAIT:
         b = c0 * c0 * rho0 / gamma
         return rho0 * (1.0 + p / b) ** (1.0 / gamma)
     return rho0 + p / (c0 * c0)

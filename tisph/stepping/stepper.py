@@ -26,9 +26,9 @@ run gives the same probes with either (`tests/test_stepper.py`).
 
 import taichi as ti
 
-from .forces import CHUNK
+from ..forces import CHUNK
 from .integrators import is_finite
-from .motion import Motion, Sinusoid
+from .rules import cells_hold, cfl_time_step
 
 STEPS_PER_LAUNCH = 64  # at most; a launch also ends at a sort, about every 10 steps at dp = 0.008
 # and at most about a second of work (at ~4 M particle-steps/s), so that a run notices a
@@ -36,15 +36,6 @@ STEPS_PER_LAUNCH = 64  # at most; a launch also ends at a sort, about every 10 s
 PARTICLE_STEPS_PER_LAUNCH = 4_000_000
 # why a launch halted
 REACHED, SORT_DUE, SORT_DUE_MID_STEP, BAD_TIME_STEP, EXCLUDED_PARTICLES = range(5)
-
-
-def motion_coefficients(motion: Motion):
-    """(moving, amplitude, omega) of a motion the launch can follow, or None (a table: step by step)."""
-    if type(motion) is Sinusoid:
-        return 1, motion.amplitude, motion.omega
-    if type(motion) is Motion:
-        return 0, 0.0, 0.0
-    return None
 
 
 @ti.data_oriented
@@ -76,7 +67,7 @@ class Stepper:
         Returns (why it halted, steps completed, of them at the time-step floor, t, the last
         completed step's dt, the dt of the step that excluded particles, drift).
         """
-        moving, amplitude, omega = motion_coefficients(motion)
+        moving, amplitude, omega = motion.launch_form()
         self.t[None], self.drift[None] = t, drift
         max_steps = min(max_steps, STEPS_PER_LAUNCH, max(1, PARTICLE_STEPS_PER_LAUNCH // self.ps.n))
         self._run(models, max_steps, t_stop, cfl, dt_min, dt_viscous, skin, sorted_at,
@@ -86,18 +77,14 @@ class Stepper:
 
     @ti.func
     def _tank(self, t, moving, amplitude, omega):
-        """S(t) and dS/dt, as `Sinusoid` computes them (no motion: 0)."""
+        """S(t) and dS/dt, as `motion.Sinusoid` computes them in Python (no motion: 0); checked
+        against it to the bit by tests/test_stepper.py."""
         s: ti.f64 = 0.0
         v: ti.f64 = 0.0
         if moving:
             s = amplitude * ti.cos(omega * t)
             v = -amplitude * omega * ti.sin(omega * t)
         return s, v
-
-    @ti.func
-    def _cells_hold(self, drift, shift, sorted_at, skin) -> bool:
-        """`Solver._cells_hold`: the pairs' drift since the sort fits in the skin."""
-        return 2.0 * ti.max(drift, ti.abs(shift - sorted_at)) <= skin
 
     @ti.func
     def _halt(self, reason):
@@ -160,10 +147,7 @@ class Stepper:
             dt: ti.f64 = 0.0
             # dt stays 0, a hand-over to `step`, for a blown-up |F| or with no fluid (dt_cv = 1e30)
             if is_finite(acc_max) and is_finite(dt_cv):
-                dt = cfl * dt_cv
-                if acc_max > 0.0:
-                    dt = cfl * ti.min(ti.sqrt(ti.cast(self.prm.h[None], ti.f64) / acc_max), dt_cv)
-                dt = ti.min(dt, dt_viscous)
+                dt = cfl_time_step(cfl, ti.cast(self.prm.h[None], ti.f64), acc_max, dt_cv, dt_viscous)
             if not dt > 0.0:
                 self._halt(BAD_TIME_STEP)  # Python's step decides, from the same reductions
             else:
@@ -174,7 +158,7 @@ class Stepper:
                 v_max = ti.cast(it.v_max[None], ti.f64)
                 drift = self.drift[None] + half * v_max  # x^{n+1/2} - x^n = dt/2 v^n
                 s_half, v_half = self._tank(t + half, moving, amplitude, omega)
-                if not self._cells_hold(drift, s_half, sorted_at, skin):
+                if not cells_hold(drift, s_half, sorted_at, skin):
                     self._halt(SORT_DUE_MID_STEP)  # the forces at level n stay for Python's step
                 else:
                     self.dt[None], self.drift[None], self.v_max_n[None] = dt, drift, v_max
@@ -202,7 +186,7 @@ class Stepper:
                     self._halt(REACHED)
                 else:
                     shift, _ = self._tank(t, moving, amplitude, omega)
-                    if not self._cells_hold(self.drift[None], shift, sorted_at, skin):
+                    if not cells_hold(self.drift[None], shift, sorted_at, skin):
                         self._halt(SORT_DUE)
                     else:
                         it.clear_reductions()

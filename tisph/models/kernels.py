@@ -12,12 +12,9 @@ import math
 import numpy as np
 import taichi as ti
 
-WENDLAND = 0
-CUBIC = 1
-BY_NAME = {"wendland": WENDLAND, "cubic": CUBIC}
+from . import Kernel
 
-
-ALPHA_H2 = {WENDLAND: 7.0 / (4.0 * math.pi), CUBIC: 10.0 / (7.0 * math.pi)}  # alpha_D h^2
+ALPHA_H2 = {Kernel.WENDLAND: 7.0 / (4.0 * math.pi), Kernel.CUBIC: 10.0 / (7.0 * math.pi)}  # alpha_D h^2
 
 
 @ti.func
@@ -36,7 +33,7 @@ def normalisation_from_inv_h(kernel: ti.template(), inv_h):
 def grad_factor_q(kernel: ti.template(), q, a_over_h2):
     """F as a function of q = r/h, given alpha_D / h^2 (hoisted out of the pair loop)."""
     result = 0.0
-    if ti.static(kernel == WENDLAND):
+    if ti.static(kernel == Kernel.WENDLAND):
         e = 1.0 - 0.5 * q
         result = -5.0 * a_over_h2 * e * e * e
     else:
@@ -54,7 +51,7 @@ def w(kernel: ti.template(), r, h):
     q = r / h
     result = 0.0
     a = normalisation(kernel, h)
-    if ti.static(kernel == WENDLAND):
+    if ti.static(kernel == Kernel.WENDLAND):
         e = 1.0 - 0.5 * q
         result = a * e * e * e * e * (2.0 * q + 1.0)
     else:
@@ -88,5 +85,5 @@ def evaluate(name: str, r, h: float):
     """W(r) and F(r) at the distances `r` (numpy), for tests and post-processing."""
     r = np.ascontiguousarray(r, dtype=np.float64)
     w_out, f_out = np.empty_like(r), np.empty_like(r)
-    _evaluate(BY_NAME[name], r, h, w_out, f_out)
+    _evaluate(Kernel(name), r, h, w_out, f_out)
     return w_out, f_out

@@ -21,8 +21,8 @@ density left [rho_min, rho_max], or that are no longer finite
 
 import taichi as ti
 
-from .particles import EXCLUDED
-from .scene import FLUID
+from ..particles import EXCLUDED
+from ..scene import FLUID
 
 
 @ti.func

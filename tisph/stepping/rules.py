@@ -1,0 +1,34 @@
+"""The rules of a step that Python (`Solver.step`) and the fused launch (`Stepper`) both apply.
+
+Each is a `ti.pyfunc`: the same source runs in Python on Python floats and inside a kernel
+in f64, so the rule is written once and both paths round alike (the square root is
+correctly rounded in both; min is written as Python's builtin min, so a NaN falls out the
+same way).
+"""
+import taichi as ti
+
+
+@ti.pyfunc
+def cfl_time_step(cfl, h, acc_max, dt_cv_min, dt_viscous):
+    """dt = CFL min(sqrt(h / max |F|), min_a h / (c_a + max_b |mu_ab|)) (Monaghan & Kos 1999),
+    at most the viscous limit `dt_viscous` (`models.viscosity.time_step_limit`).
+
+    `dt_cv_min` is the force pass' reduction of h / (c + max |mu|); without a force
+    (max |F| = 0) the force term sets no limit."""
+    dt = cfl * dt_cv_min
+    if acc_max > 0.0:
+        dt_f = ti.sqrt(h / acc_max)
+        dt = cfl * (dt_cv_min if dt_cv_min < dt_f else dt_f)
+    return dt_viscous if dt_viscous < dt else dt
+
+
+@ti.pyfunc
+def cells_hold(drift, shift, sorted_at, skin):
+    """Whether every pair within 2h still lies in neighbouring cells of the last sort.
+
+    Since that sort a fluid particle has moved at most `drift` and a wall particle exactly
+    |S - S_sort| (the tank at `shift` now, at `sorted_at` then), so the separation of a pair
+    has changed by at most twice the larger: that must fit in the `skin` by which the cells
+    are wider than 2h."""
+    moved = ti.abs(shift - sorted_at)
+    return 2.0 * (moved if drift < moved else drift) <= skin
