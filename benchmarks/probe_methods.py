@@ -41,7 +41,7 @@ def noise(t, y, window=0.1):
 
 
 def main():
-    from tisph.linear_sloshing import LinearSloshing
+    from tisph.analysis.linear_sloshing import LinearSloshing
 
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--dp", type=float, nargs="+", default=[0.02, 0.0125])

@@ -16,11 +16,11 @@ viscosity, turbulence, precision), not by where they sit. The script draws
 - `p_wall.png` (thesis Fig. 4.8): the `p_wall` probe with and without the baffle;
 - `f32_f64.png`: the `eta` and `p_wall` difference between an f32 and an f64 run;
 - `speed_accuracy_v1.png`: variation 1 without baffle, error against the linear solution
-  against cost (`tisph.plots.speed_accuracy_chart`; steps x the bench's ms/step where
+  against cost (`tisph.analysis.plots.speed_accuracy_chart`; steps x the bench's ms/step where
   `--bench` has the setting),
 
 and writes the markdown tables quoted in docs/benchmarks.md (`--tables`). Scores
-come from `tisph.scoring` (RMS, peak, KS on common times).
+come from `tisph.analysis.scoring` (RMS, peak, KS on common times).
 """
 from __future__ import annotations
 
@@ -37,7 +37,7 @@ from matplotlib.figure import Figure
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from tisph import plots, scoring  # noqa: E402
+from tisph.analysis import plots, scoring  # noqa: E402
 from tisph.config import Probe  # noqa: E402
 
 SCENES = ("sloshing_v1", "sloshing_v1_baffle", "sloshing_v2", "sloshing_v2_baffle")

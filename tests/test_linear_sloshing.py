@@ -1,4 +1,4 @@
-"""Tests for tisph.linear_sloshing (linear modal sloshing, Faltinsen & Timokha 2009, ch. 5).
+"""Tests for tisph.analysis.linear_sloshing (linear modal sloshing, Faltinsen & Timokha 2009, ch. 5).
 
 Expected values are derived independently here (dispersion relation, quadrature,
 RK4 integration of the modal ODE, least-squares harmonic fits, quasi-static
@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from tisph.linear_sloshing import (
+from tisph.analysis.linear_sloshing import (
     G,
     LinearSloshing,
     expansion_coefficients,

@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 
 from tisph.config import ConfigError, load_settings
-from tisph.linear_sloshing import LinearSloshing
-from tisph import scoring
-from tisph.scoring import Reference, ks_statistic, pareto_front, peak_error, rms_error, score
+from tisph.analysis.linear_sloshing import LinearSloshing
+from tisph.analysis import scoring
+from tisph.analysis.scoring import Reference, ks_statistic, pareto_front, peak_error, rms_error, score
 
 from conftest import SCENES
 

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from tisph.config import load_settings
-from tisph.linear_sloshing import LinearSloshing
+from tisph.analysis.linear_sloshing import LinearSloshing
 from tisph.solver import Solver
 
 from conftest import SCENES

@@ -20,7 +20,7 @@
   Dask workers must see the scene file at the same path; results come back with
   the task, so they need not share the output directory.
 - Each run's probe series is scored against a reference (`tisph.sweep_report`,
-  `tisph.scoring`): the linear solution within its window, the finest run of the
+  `tisph.analysis.scoring`): the linear solution within its window, the finest run of the
   sweep, or a CSV.
 - `DIR/sweep.csv` (written atomically) has one row per case;
   `DIR/speed_accuracy.png` charts error against wall time; `DIR/probes.png`

@@ -1,9 +1,9 @@
 """A sweep's results: scored against the reference, tabulated in sweep.csv, charted.
 
 `choose_scoring` checks the reference options against the scene before anything
-runs; `score_cases` scores each finished case's probe series (`tisph.scoring`);
+runs; `score_cases` scores each finished case's probe series (`tisph.analysis.scoring`);
 `rows` / `write_csv` make the table; `charts` draws speed_accuracy.png and
-probes.png (`tisph.plots`, where matplotlib is installed); `report` does all of it
+probes.png (`tisph.analysis.plots`, where matplotlib is installed); `report` does all of it
 for a swept plan.
 """
 from __future__ import annotations
@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import scoring
+from .analysis import scoring
 from .config import ConfigError, Settings
 from .files import write_atomic
 from .sweep_plan import Case, fmt, say, short
@@ -188,7 +188,7 @@ def write_csv(path: Path, table: list[dict], varied_keys: list[str]) -> None:
 def charts(out_dir: Path, cases: list[Case], sc: Scoring, metric: str, title: str) -> list[Path]:
     """speed_accuracy.png and probes.png; none (with a notice) where matplotlib is missing."""
     try:
-        from . import plots
+        from .analysis import plots
     except ImportError:
         say("sweep: matplotlib is not installed (pip install matplotlib): no charts written")
         return []

@@ -16,7 +16,7 @@ def register(sub) -> dict:
 
 
 def add_arguments(p) -> None:
-    from ..scoring import METRICS  # (NumPy; no Taichi)
+    from ..analysis.scoring import METRICS  # (NumPy; no Taichi)
 
     p.add_argument("scene", help="scene file (TOML), e.g. scenes/sloshing_v1.toml")
     p.add_argument("--vary", action="append", default=[], metavar="SECTION.KEY=V1,V2,...",
@@ -37,7 +37,8 @@ def add_arguments(p) -> None:
 
 
 def command(args) -> int:
-    from .. import scoring, sweep
+    from .. import sweep
+    from ..analysis import scoring
     from ..sweep_plan import parse_vary, plan
     from ..sweep_report import choose_scoring, report
 

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 from ..config import PARAM_BY_KEY, ConfigError, Settings, settings_from_dict
 from ..models import Models
-from ..linear_sloshing import LinearSloshing
+from ..analysis.linear_sloshing import LinearSloshing
 from ..solver import Solver
 from .motion import AdjustableSinusoid
 

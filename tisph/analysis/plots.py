@@ -1,4 +1,4 @@
-"""Charts with matplotlib (the optional `plot` extra): speed against accuracy, probe series.
+"""Charts with matplotlib (a plain dependency of tisph): speed against accuracy, probe series.
 
 Figures are drawn on matplotlib's Agg canvas directly (no pyplot, no global
 backend), so they work on servers and inside worker processes.

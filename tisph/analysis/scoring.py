@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .config import ConfigError, Probe, Settings
+from ..config import ConfigError, Probe, Settings
 
 # The linear reference holds while the first mode's steepness k_1 |eta| stays small. Variation 1
 # was validated against it for t in [0, 2] s (tests/test_sloshing_linear.py), where k_1 |eta| reaches
