@@ -8,5 +8,8 @@
 - frame: panels, labels and the colour bar (Pillow);
 - video: frames and movie of `tisph run --render`;
 - compare: runs side by side (`tisph compare`);
-- commands, doctor: the command-line side.
+- doctor: what `tisph doctor` reports (archs, renderer, picture packages).
+
+The command-line side (`run --render`, `tisph compare`, `tisph doctor`) is
+tisph.cli.pictures.
 """
