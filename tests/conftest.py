@@ -31,6 +31,28 @@ SMALL_TANK = {
 }
 
 
+_SHARED = {}
+
+
+def shared_solver(settings, **options):
+    """A `Solver(settings, **options)`, built once per session for equal settings and options
+    and `restart`ed for every later caller: compiling a solver's kernels costs seconds, its
+    steps here milliseconds.  For tests that need a new solver's state, not its identity
+    (`tests/test_restart.py` checks that a restarted solver runs as a new one, to the bit);
+    a given `motion` object cannot be shared."""
+    from tisph.solver import Solver
+
+    assert "motion" not in options, "a solver with its own motion object is not shared"
+    key = (repr(sorted(settings.values.items())), repr(settings.probes), str(settings.base_dir),
+           tuple(sorted(options.items())))
+    solver = _SHARED.get(key)
+    if solver is None:
+        solver = _SHARED[key] = Solver(settings, **options)
+    else:
+        solver.restart()
+    return solver
+
+
 @pytest.fixture
 def small_settings():
     def make(**sections):

@@ -46,7 +46,9 @@ class Solver:
         backend.init(arch, precision)
         real = backend.real()
         self.settings = settings
+        self._initial_values = dict(settings.values)  # what `restart` returns to
         self.arch, self.precision = arch, precision
+        self._motion_given = motion is not None
         self.motion = motion or motion_from_settings(settings)
         self.initial = build_particles(settings)
         self.particles = Particles(self.initial, real, shift=self.motion.position(0.0))
@@ -83,6 +85,28 @@ class Solver:
         self.status, self.reason = "ok", ""
         self._forces_fresh = False  # forces at the current state already evaluated
         self._stepper = None  # several steps a launch (`advance`), built on first use
+        self.integrator.place_boundary(self.motion.position(0.0), self.motion.velocity(0.0))
+        self._initial_state = self.save_state()
+
+    def restart(self) -> None:
+        """Back to what a new solver of the same settings would be: time 0, the initial
+        particles, the settings' models, numbers, integrator and motion (a motion given to
+        the constructor is kept as it is now).  The compiled kernels stay: tests share
+        solvers so (`tests/test_restart.py` checks it gives a new solver's run to the bit)."""
+        self.settings.values = dict(self._initial_values)
+        if not self._motion_given:
+            self.motion = motion_from_settings(self.settings)
+        self.models = Models.from_settings(self.settings)
+        self.interaction.allocate_for(self.models)
+        self.set_runtime_params()
+        name = self.settings["time.integrator"]
+        if not isinstance(self.integrator, Verlet if name == "verlet" else Symplectic):
+            self.integrator = self._make_integrator(name)
+            self._stepper = None
+        self.load_state(self._initial_state)
+        self.sorts, self._sorted_at, self._drift = 0, None, math.inf
+        self._euler_next = False
+        self.interaction.has_list = False
         self.integrator.place_boundary(self.motion.position(0.0), self.motion.velocity(0.0))
 
     # -- set-up -------------------------------------------------------------
