@@ -14,8 +14,11 @@ import numpy as np
 import pytest
 
 from tisph import forces
+from tisph.forces import interaction
 from tisph.scene import FLUID
 from tisph.solver import CELL_SKIN, Solver
+
+from conftest import shared_solver
 
 STEPS = 150
 
@@ -35,10 +38,11 @@ def test_reused_cells_give_the_run_of_a_sort_before_every_evaluation(shaken, mon
     differs.  Between sorts the pairs come from the neighbour list or, where a particle has
     a partner the list cannot hold, from the cells again."""
     if limit:
-        monkeypatch.setattr(forces, *limit)
+        monkeypatch.setattr(interaction, *limit)  # where Interaction reads them
     runs = []
     for reuse in (True, False):
-        solver = Solver(shaken())
+        # a lowered limit is read when a solver is built: not one shared with other tests
+        solver = Solver(shaken()) if limit else shared_solver(shaken())
         if not reuse:
             solver.skin = 0.0
         for _ in range(STEPS):
@@ -60,7 +64,7 @@ def test_the_listed_pairs_give_the_forces_of_the_cells(shaken):
     """At the same state, some steps after a sort: the list holds every pair within 2h, in
     the order the cells give them, so the sums agree to round-off (the two loops compile to
     different instructions under fast math); one pair missed or doubled would be ~1e-2."""
-    solver = Solver(shaken())
+    solver = shared_solver(shaken())
     with pytest.raises(ValueError, match="no neighbour list"):  # none before the first traversal
         solver.interaction.evaluate(solver.models, listed=True)
     for _ in range(20):
@@ -85,7 +89,7 @@ def test_the_list_holds_every_pair_within_its_radius_from_both_sides(shaken):
     2h + skin (walls list no walls): every pair from both of its sides, none missed and none
     twice, fluid partners in the first slots and walls in the last; a fluid particle's fluid
     partners are padded with itself to a multiple of LANES, for the vectorized loop."""
-    solver = Solver(shaken())
+    solver = shared_solver(shaken())
     for _ in range(20):
         assert solver.step()
     it, ps = solver.interaction, solver.particles
@@ -117,7 +121,7 @@ def test_the_list_holds_every_pair_within_its_radius_from_both_sides(shaken):
 
 def test_the_cells_hold_while_the_drift_fits_in_the_skin(shaken):
     """The criterion at its edges: fluid drift, tank travel, a restore."""
-    solver = Solver(shaken())
+    solver = shared_solver(shaken())
     solver.step()
     assert solver.skin == pytest.approx(CELL_SKIN * 2.0 * solver.settings.h)
     shift = solver._sorted_at[0]
@@ -134,7 +138,7 @@ def test_the_cells_hold_while_the_drift_fits_in_the_skin(shaken):
 def test_the_drift_bounds_how_far_every_particle_has_moved(shaken):
     """Step by step after a sort, the summed bound is at least, and close to, the largest
     displacement of a fluid particle."""
-    solver = Solver(shaken())
+    solver = shared_solver(shaken())
     for _ in range(20):
         solver.step()
     solver.measure()  # a fresh sort: the drift restarts from here
@@ -153,19 +157,22 @@ def test_the_drift_bounds_how_far_every_particle_has_moved(shaken):
 def test_fast_water_falls_back_to_a_fresh_sort(shaken):
     """Water thrown sideways far faster than the skin allows: the mid-step sorts again, and the
     step equals that of a solver that always sorts."""
-    fast, always = Solver(shaken()), Solver(shaken())
-    always.skin = 0.0
-    for solver in (fast, always):
+    runs, kick = [], None
+    for always_sort in (False, True):  # one shared solver, restarted for the second run
+        solver = shared_solver(shaken())
+        if always_sort:
+            solver.skin = 0.0
         for _ in range(5):
             solver.step()
-    v = fast.particles.state.v.to_numpy()
-    v[fast.particles.state.kind.to_numpy() == FLUID, 0] += 4.0 * fast.skin / fast.dt
-    for solver in (fast, always):
+        v = solver.particles.state.v.to_numpy()
+        kick = 4.0 * solver.skin / solver.dt if kick is None else kick  # the same kick for both
+        v[solver.particles.state.kind.to_numpy() == FLUID, 0] += kick
         solver.particles.state.v.from_numpy(v)
         solver.measure()  # sorts, and the forces of level n see the new speed
         before = solver.sorts
         assert solver.step()
         assert solver.sorts - before == 1  # the mid-step sorted again
-    a, b = fast.fluid_state(), always.fluid_state()
+        runs.append(solver.fluid_state())
+    a, b = runs
     np.testing.assert_allclose(a["x"], b["x"], rtol=0, atol=1e-13)
     np.testing.assert_allclose(a["v"], b["v"], rtol=0, atol=1e-11 * np.abs(b["v"]).max())

@@ -1,9 +1,10 @@
 """The fused, cell-sorted force pass equals a plain O(N^2) NumPy transcription of the equations.
 
 The reference below is written from SPEC section 3 (continuity, momentum with
-Monaghan viscosity, Molteni-Colagrossi diffusion between fluid particles,
-dynamic boundaries with continuity only), so any optimisation of the hot loop
-(reordering, reciprocals, hoisted constants) must reproduce it to round-off.
+Monaghan or laminar viscosity, Molteni-Colagrossi or Fourtakas diffusion between fluid
+particles, dynamic boundaries with continuity only), for both kernels and both equations
+of state, so any optimisation of the hot loop (reordering, reciprocals, hoisted constants)
+must reproduce it to round-off, for every model variant.
 """
 import numpy as np
 import pytest
@@ -13,23 +14,53 @@ from tisph.solver import Solver
 
 
 def wendland_grad_factor(r, h):
+    """F = (dW/dr) / r of W = a (1 - q/2)^4 (2q + 1), a = 7 / (4 pi h^2)."""
     a = 7.0 / (4.0 * np.pi * h * h)
     q = r / h
     return np.where(q < 2.0, -5.0 * a / h ** 2 * (1.0 - 0.5 * q) ** 3, 0.0)
 
 
+def cubic_grad_factor(r, h):
+    """F of the cubic spline, a = 10 / (7 pi h^2): W = a (1 - 1.5 q^2 + 0.75 q^3) gives
+    dW/dr = a (-3 q + 2.25 q^2) / h for q < 1; W = a (2 - q)^3 / 4 gives -0.75 a (2 - q)^2 / h."""
+    a = 10.0 / (7.0 * np.pi * h * h)
+    q = r / h
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dw_dr = np.where(q < 1.0, a * (-3.0 * q + 2.25 * q * q) / h, -0.75 * a * (2.0 - q) ** 2 / h)
+        return np.where(q < 2.0, dw_dr / r, 0.0)
+
+
+GRAD_FACTOR = {"wendland": wendland_grad_factor, "cubic": cubic_grad_factor}
+
+
+def equation_of_state(rho, s):
+    """(P, c): Tait, P = B ((rho/rho0)^gamma - 1), c = c0 (rho/rho0)^((gamma-1)/2); linear,
+    P = c0^2 (rho - rho0), c = c0 (SPEC section 3)."""
+    c0, rho0, gamma = s.c0, s["physics.rho0"], s["physics.gamma"]
+    if s["physics.eos"] == "linear":
+        return c0 ** 2 * (rho - rho0), np.full_like(rho, c0)
+    b_tait = c0 ** 2 * rho0 / gamma
+    return b_tait * ((rho / rho0) ** gamma - 1.0), c0 * (rho / rho0) ** ((gamma - 1.0) / 2.0)
+
+
+def hydrostatic_density_difference(z_ab, s):
+    """rho_b - rho_a of still water with z_a - z_b = z_ab: the inverse of the EOS at P = rho0 g z_ab."""
+    c0, rho0, gamma, g = s.c0, s["physics.rho0"], s["physics.gamma"], s["physics.gravity"]
+    if s["physics.eos"] == "linear":
+        return rho0 * g * z_ab / c0 ** 2
+    return rho0 * ((1.0 + rho0 * g * z_ab / (c0 ** 2 * rho0 / gamma)) ** (1.0 / gamma) - 1.0)
+
+
 def reference_rates(x, v, rho, kind, s, mass):
-    h, c0, rho0, gamma, g = s.h, s.c0, s["physics.rho0"], s["physics.gamma"], s["physics.gravity"]
+    h, g = s.h, s["physics.gravity"]
     alpha, alpha_b, delta = s["physics.alpha"], s["physics.visco_bound_factor"], s["physics.delta"]
     nu, laminar = s["physics.nu"], s["physics.viscosity"] == "laminar"
-    b_tait = c0 ** 2 * rho0 / gamma
-    p = b_tait * ((rho / rho0) ** gamma - 1.0)
-    c = c0 * (rho / rho0) ** ((gamma - 1.0) / 2.0)
+    p, c = equation_of_state(rho, s)
     eta2 = 0.01 * h * h
     r = x[:, None, :] - x[None, :, :]
     r2 = np.sum(r * r, axis=-1)
     near = (r2 < 4 * h * h) & ~np.eye(len(x), dtype=bool)
-    f = np.where(near, wendland_grad_factor(np.sqrt(r2), h), 0.0)
+    f = np.where(near, GRAD_FACTOR[s["physics.kernel"]](np.sqrt(r2), h), 0.0)
     vab = v[:, None, :] - v[None, :, :]
     dvr = np.sum(vab * r, axis=-1)
     fluid = kind == FLUID
@@ -51,7 +82,7 @@ def reference_rates(x, v, rho, kind, s, mass):
     drho_ba = rho[None, :] - rho[:, None]
     if s["physics.density_diffusion"] == "fourtakas":  # Fourtakas et al. 2019
         z_ab = x[:, None, 1] - x[None, :, 1]
-        drho_ba = drho_ba - rho0 * ((1.0 + rho0 * g * z_ab / b_tait) ** (1.0 / gamma) - 1.0)
+        drho_ba = drho_ba - hydrostatic_density_difference(z_ab, s)
     elif s["physics.density_diffusion"] == "none":
         drho_ba = 0.0 * drho_ba
     psi_dot = -2.0 * drho_ba * r2 * f / (r2 + eta2)
@@ -61,23 +92,49 @@ def reference_rates(x, v, rho, kind, s, mass):
     return acc, drho
 
 
-@pytest.mark.parametrize("parallel, symmetric", [(False, True), (True, True), (False, False), (True, False)],
-                         ids=["symmetric-serial", "symmetric-parallel", "gather-serial", "gather-parallel"])
-@pytest.mark.parametrize("extra", [
-    {},
-    {"physics": {"visco_bound_factor": 0.5, "alpha": 0.1}},
-    {"physics": {"viscosity": "laminar", "nu": 1e-3, "visco_bound_factor": 0.5, "density_diffusion": "fourtakas"}},
-    {"physics": {"density_diffusion": "none"}},
-    {"physics": {"gamma": 7.5}},
-], ids=["thesis", "wall-viscosity", "laminar-fourtakas", "no-diffusion", "gamma-7.5"])
+PASSES = {"symmetric-serial": (False, True), "symmetric-parallel": (True, True), "gather-serial": (False, False),
+          "gather-parallel": (True, False)}
+VARIANTS = {  # each meets every pass
+    "thesis": {},
+    "wall-viscosity": {"physics": {"visco_bound_factor": 0.5, "alpha": 0.1}},
+    "laminar-fourtakas": {"physics": {"viscosity": "laminar", "nu": 1e-3, "visco_bound_factor": 0.5,
+                                      "density_diffusion": "fourtakas"}},
+    "no-diffusion": {"physics": {"density_diffusion": "none"}},
+    "gamma-7.5": {"physics": {"gamma": 7.5}},
+}
+MORE_VARIANTS = {  # the other kernel and EOS: one compilation of each pass is enough
+    "cubic": {"physics": {"kernel": "cubic"}},
+    "linear-fourtakas": {"physics": {"eos": "linear", "density_diffusion": "fourtakas"}},
+    "linear-cubic-laminar": {"physics": {"eos": "linear", "kernel": "cubic", "viscosity": "laminar", "nu": 1e-3}},
+}
+CASES = [pytest.param(extra, *PASSES[p], id=f"{v}-{p}") for v, extra in VARIANTS.items() for p in PASSES] + \
+        [pytest.param(extra, *PASSES[p], id=f"{v}-{p}") for v, extra in MORE_VARIANTS.items()
+         for p in ("symmetric-parallel", "gather-serial")]
+
+
+SHAKEN = {"motion": {"type": "sinusoid", "amplitude": 0.02, "period": 0.3}}
+_DISORDERED = []
+
+
+def disordered_state(small_settings):
+    """A disordered, moving state of the shaken small tank (300 steps), made once: the force
+    pass of every variant and traversal is checked at it."""
+    if not _DISORDERED:
+        solver = Solver(small_settings(**SHAKEN))
+        for _ in range(300):
+            assert solver.step()
+        _DISORDERED.append(solver.save_state())
+    return _DISORDERED[0]
+
+
+@pytest.mark.parametrize("extra, parallel, symmetric", CASES)
 def test_force_pass_matches_the_plain_transcription(small_settings, extra, parallel, symmetric):
     """Both pair passes (symmetric on CPU, gather on GPUs), each in its one-thread and
     multi-thread compilation, and on CPU the listed pass that follows a traversal."""
-    s = small_settings(motion={"type": "sinusoid", "amplitude": 0.02, "period": 0.3}, **extra)
+    s = small_settings(**SHAKEN, **extra)
     solver = Solver(s, parallel=parallel, symmetric=symmetric)
-    for _ in range(300):  # a disordered, moving state
-        solver.step()
-    solver.measure()  # sort and evaluate at the current state
+    solver.load_state(disordered_state(small_settings))
+    solver.measure()  # sort and evaluate at that state
     ps = solver.particles
     d = ps.state.to_numpy()
     order = np.argsort(d["pid"])
@@ -140,11 +197,9 @@ def reference_turbulence_acc(x, v, rho, kind, s, mass):
 @pytest.mark.parametrize("symmetric", [True, False], ids=["symmetric", "gather"])
 @pytest.mark.parametrize("model", ["sps", "mixing_length"])
 def test_turbulence_term_matches_the_plain_transcription(small_settings, model, symmetric):
-    s = small_settings(motion={"type": "sinusoid", "amplitude": 0.02, "period": 0.3},
-                       physics={"viscosity": "laminar", "nu": 1e-4, "turbulence": model, "cs": 0.6})
+    s = small_settings(**SHAKEN, physics={"viscosity": "laminar", "nu": 1e-4, "turbulence": model, "cs": 0.6})
     solver = Solver(s, symmetric=symmetric)
-    for _ in range(300):
-        solver.step()
+    solver.load_state(disordered_state(small_settings))
     solver.measure()
     with_model = solver.particles.acc.to_numpy()
     if symmetric:  # the CPU's listed pass at the same state, which has its own stress loop

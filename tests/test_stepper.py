@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from tisph.stepping import stepper
-from tisph.solver import Solver
+
+from conftest import shared_solver
 
 STEPS = 150
 COLUMN = {"depth": 0.2, "x_min": 0.0, "x_max": 0.15}
@@ -47,25 +48,40 @@ def stepped(solver, n, advance):
     return solver
 
 
+def record(solver):
+    """What two runs are compared on (the solvers are shared, so their state is copied)."""
+    return {"book": (solver.status, solver.reason, solver.steps, solver.sorts, solver.dt_floor_steps,
+                     tuple(solver.excluded)), "t": solver.t, "dt": solver.dt, "dt_min": solver.dt_min,
+            "h": solver.settings.h, "fluid": solver.fluid_state()}
+
+
+def both_runs(settings, n, **options):
+    """The records of n steps taken by step() and by advance() on the same settings."""
+    return [record(stepped(shared_solver(settings, **options), n, advance)) for advance in (False, True)]
+
+
 def assert_same_run(a, b):
-    assert (a.status, a.reason, a.steps, a.sorts, a.dt_floor_steps, a.excluded) == \
-           (b.status, b.reason, b.steps, b.sorts, b.dt_floor_steps, b.excluded)
-    assert a.t == pytest.approx(b.t, rel=1e-14) and a.dt == pytest.approx(b.dt, rel=1e-12)
-    fa, fb = a.fluid_state(), b.fluid_state()
+    assert a["book"] == b["book"]
+    assert a["t"] == pytest.approx(b["t"], rel=1e-14) and a["dt"] == pytest.approx(b["dt"], rel=1e-12)
+    fa, fb = a["fluid"], b["fluid"]
     np.testing.assert_array_equal(fa["kind"], fb["kind"])
     np.testing.assert_allclose(fa["x"], fb["x"], rtol=0, atol=1e-12)
     np.testing.assert_allclose(fa["v"], fb["v"], rtol=0, atol=1e-10 * np.abs(fb["v"]).max())
     np.testing.assert_allclose(fa["rho"], fb["rho"], rtol=1e-12)
 
 
-@pytest.mark.parametrize("parallel", [False, True], ids=["one-thread", "threads"])
-def test_advance_gives_the_run_of_step_by_step(shaken, launches, parallel):
+@pytest.mark.parametrize("options", [{}, {"parallel": True}], ids=["one-thread", "threads"])
+def test_advance_gives_the_run_of_step_by_step(shaken, launches, options):
     """150 steps in a shaken tank, with sorts and hand-overs to `step` on the way: the same
     steps, sorts and time, the same particles and probes to round-off."""
-    runs = [stepped(Solver(shaken(), parallel=parallel), STEPS, advance) for advance in (False, True)]
+    runs, probes = [], []
+    for advance in (False, True):
+        solver = stepped(shared_solver(shaken(), **options), STEPS, advance)
+        runs.append(record(solver))
+        probes.append(solver.measure())
     assert_same_run(*runs)
-    np.testing.assert_allclose(runs[1].measure(), runs[0].measure(), rtol=1e-9, atol=1e-12)
-    assert np.abs(runs[0].fluid_state()["v"]).max() > 0.05  # the shaking has set the water moving
+    np.testing.assert_allclose(probes[1], probes[0], rtol=1e-9, atol=1e-12)
+    assert np.abs(runs[0]["fluid"]["v"]).max() > 0.05  # the shaking has set the water moving
     reasons = {why for why, _ in launches}
     # a sort falls due at the start of a step and in the middle of one: both hand over to `step`
     assert {stepper.SORT_DUE, stepper.SORT_DUE_MID_STEP} <= reasons
@@ -75,14 +91,15 @@ def test_advance_gives_the_run_of_step_by_step(shaken, launches, parallel):
 def test_a_launch_holds_at_most_its_share_of_particle_steps(shaken, launches, monkeypatch):
     """A launch ends after PARTICLE_STEPS_PER_LAUNCH / n steps (a run notices a signal and shows
     its progress within about a second); cut short so, the run is the same."""
-    solver = Solver(shaken())
+    solver = shared_solver(shaken())
     monkeypatch.setattr(stepper, "PARTICLE_STEPS_PER_LAUNCH", 3 * solver.n_particles)
-    assert_same_run(stepped(solver, 60, advance=True), stepped(Solver(shaken()), 60, advance=False))
+    fused = record(stepped(solver, 60, advance=True))
+    assert_same_run(fused, record(stepped(shared_solver(shaken()), 60, advance=False)))
     assert max(n for _, n in launches) == 3
 
 
 def test_advance_stops_at_the_first_step_past_t_stop(shaken):
-    solver = Solver(shaken())
+    solver = shared_solver(shaken())
     stepped(solver, 20, advance=False)  # a neighbour list to run on
     t0 = solver.t
     t_stop = t0 + 7.5 * solver.dt
@@ -98,8 +115,8 @@ def test_advance_stops_at_the_first_step_past_t_stop(shaken):
 def test_advance_fails_where_step_by_step_fails(small_settings, change):
     """Known failure modes (tests/test_stability.py): the same reason in the same step, and the
     same last good state, kept by both."""
-    runs = [stepped(Solver(small_settings(fluid=COLUMN, **change)), 10 ** 5, advance) for advance in (False, True)]
-    assert runs[0].status == "unstable"
+    runs = both_runs(small_settings(fluid=COLUMN, **change), 10 ** 5)
+    assert runs[0]["book"][0] == "unstable"
     assert_same_run(*runs)
 
 
@@ -109,12 +126,13 @@ def test_particles_excluded_within_a_launch_are_handled_as_step_handles_them(sha
     them and hands over to Python, which goes on (or fails the run) as after `step`."""
     runs = []
     for advance in (False, True):
-        solver = stepped(Solver(shaken(domain={"excluded_max": allowed})), 20, advance=False)
+        solver = stepped(shared_solver(shaken(domain={"excluded_max": allowed})), 20, advance=False)
         rho = solver.fluid_state()["rho"]
         solver.prm.set(rho_max=float(np.sort(rho)[-5]))
-        runs.append(stepped(solver, 30, advance))
+        runs.append(record(stepped(solver, 30, advance)))
     assert_same_run(*runs)
-    assert 0 < sum(runs[0].excluded) and (runs[0].status == "ok") is (allowed > 0)
+    status, excluded = runs[0]["book"][0], runs[0]["book"][5]
+    assert 0 < sum(excluded) and (status == "ok") is (allowed > 0)
     assert stepper.EXCLUDED_PARTICLES in {why for why, _ in launches}
 
 
@@ -123,13 +141,13 @@ def test_advance_keeps_the_laminar_and_floor_limits_of_the_time_step(shaken):
     floor coefdtmin above the CFL time step, both as `step` applies them."""
     for change, check in (({"physics": {"viscosity": "laminar", "nu": 0.5}}, "viscous"),
                           ({"time": {"coefdtmin": 0.4}}, "floor")):
-        runs = [stepped(Solver(shaken(**change)), 60, advance) for advance in (False, True)]
+        runs = both_runs(shaken(**change), 60)
         assert_same_run(*runs)
         s = runs[1]
         if check == "viscous":
-            assert s.dt == pytest.approx(0.125 * s.settings.h ** 2 / 0.5, rel=1e-12)
+            assert s["dt"] == pytest.approx(0.125 * s["h"] ** 2 / 0.5, rel=1e-12)
         else:
-            assert s.dt_floor_steps > 30 and s.dt == pytest.approx(s.dt_min, rel=1e-12)
+            assert s["book"][4] > 30 and s["dt"] == pytest.approx(s["dt_min"], rel=1e-12)
 
 
 @pytest.mark.parametrize("case", ["gather-pass", "verlet", "sps", "motion-file"])
@@ -148,6 +166,5 @@ def test_what_the_launch_does_not_cover_is_stepped_one_by_one(shaken, launches, 
         t = np.linspace(0.0, 1.0, 101)
         table.write_text("".join(f"{a:.6f}, {0.02 * np.cos(2 * np.pi * a / 0.3):.8f}\n" for a in t))
         extra = {"motion": {"type": "file", "file": str(table)}}
-    runs = [stepped(Solver(shaken(**extra), **options), 30, advance) for advance in (False, True)]
-    assert_same_run(*runs)
+    assert_same_run(*both_runs(shaken(**extra), 30, **options))
     assert launches == []

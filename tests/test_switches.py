@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 
 from tisph.config import ConfigError
-from tisph.solver import Solver
+
+from conftest import shared_solver
 
 
 def run_from(solver, saved, steps=40):
@@ -15,7 +16,7 @@ def run_from(solver, saved, steps=40):
 
 @pytest.fixture
 def live(small_settings):
-    solver = Solver(small_settings(fluid={"depth": 0.15, "x_min": 0.0, "x_max": 0.15}))
+    solver = shared_solver(small_settings(fluid={"depth": 0.15, "x_min": 0.0, "x_max": 0.15}))
     return solver, solver.save_state()
 
 

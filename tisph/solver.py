@@ -86,7 +86,7 @@ class Solver:
         self._forces_fresh = False  # forces at the current state already evaluated
         self._stepper = None  # several steps a launch (`advance`), built on first use
         self.integrator.place_boundary(self.motion.position(0.0), self.motion.velocity(0.0))
-        self._initial_state = self.save_state()
+        self._initial_state, self._initial_skin = self.save_state(), self.skin
 
     def restart(self) -> None:
         """Back to what a new solver of the same settings would be: time 0, the initial
@@ -105,6 +105,7 @@ class Solver:
             self._stepper = None
         self.load_state(self._initial_state)
         self.sorts, self._sorted_at, self._drift = 0, None, math.inf
+        self.skin = self._initial_skin
         self._euler_next = False
         self.interaction.has_list = False
         self.integrator.place_boundary(self.motion.position(0.0), self.motion.velocity(0.0))
