@@ -10,11 +10,11 @@ Dynamic boundary particles put the no-slip plane near their first layer, half a
 particle outside the plate, so the error is first order in dp: it halves when dp does.
 """
 import numpy as np
+import pytest
 
 from tisph.config import load_settings
-from tisph.solver import Solver
 
-from conftest import SCENES
+from conftest import SCENES, shared_solver
 
 T_CHECK = 0.1  # s: the first mode has decayed to exp(-pi^2 nu t / d^2) = 37%
 
@@ -28,7 +28,7 @@ def poiseuille(z, t, force, nu, d, terms=60):
 
 def profile_error(dp: float) -> tuple[float, dict]:
     s = load_settings(SCENES / "poiseuille.toml", {"resolution.dp": dp})
-    solver = Solver(s)
+    solver = shared_solver(s)
     while solver.t < T_CHECK:
         assert solver.step(), solver.reason
     fluid = solver.fluid_state()
@@ -38,6 +38,7 @@ def profile_error(dp: float) -> tuple[float, dict]:
     return np.abs(fluid["v"][:, 0] - exact).max() / peak, fluid
 
 
+@pytest.mark.slow
 def test_start_up_poiseuille_profile_and_its_convergence():
     coarse, _ = profile_error(0.005)  # d / 20
     fine, fluid = profile_error(0.0025)  # d / 40

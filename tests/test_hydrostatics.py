@@ -6,13 +6,13 @@ from tisph.solver import Solver
 
 DEPTH = 0.2
 PROBE_Z = (0.03, 0.1)
+pytestmark = pytest.mark.slow  # 0.8 s of settling
 
 
 @pytest.fixture(scope="module")
 def settled(request):
     from conftest import SMALL_TANK, merge
     from tisph.config import settings_from_dict
-
     probes = [{"name": f"eta{i}", "type": "elevation", "x": x} for i, x in enumerate((0.05, 0.15, 0.25))]
     probes += [{"name": f"p{i}", "type": "pressure", "x": 0.15, "z": z} for i, z in enumerate(PROBE_Z)]
     s = settings_from_dict(merge(SMALL_TANK, {"time": {"t_end": 1.0}, "probes": probes}))

@@ -6,15 +6,17 @@ wave probe RMS difference 1.4e-6 m against a 0.037 m response (4e-5), wall press
 blows up: densities leave [700, 1300] at t = 0.35 s.
 """
 import numpy as np
+import pytest
 
-from tisph.solver import Solver
+from conftest import shared_solver
+
 
 PROBES = [{"name": "eta", "type": "elevation", "x": 0.02}, {"name": "p", "type": "pressure", "x": 0.01, "z": 0.05}]
 MOTION = {"type": "sinusoid", "amplitude": 0.01, "period": 0.5}
 
 
 def series(small_settings, t_end, **time):
-    solver = Solver(small_settings(motion=MOTION, time=time, probes=PROBES))
+    solver = shared_solver(small_settings(motion=MOTION, time=time, probes=PROBES))
     rows, next_t = [], 0.0
     while solver.t < t_end:
         if solver.t >= next_t:
@@ -25,6 +27,7 @@ def series(small_settings, t_end, **time):
     return solver, np.array(rows)
 
 
+@pytest.mark.slow
 def test_verlet_agrees_with_symplectic(small_settings):
     sym_solver, sym = series(small_settings, 0.6, integrator="symplectic")
     ver_solver, ver = series(small_settings, 0.6, integrator="verlet")

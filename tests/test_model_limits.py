@@ -1,16 +1,18 @@
 """Models where they should work: EOS agreement at small density variations, and density diffusion
 (zero on a uniform field, from dense to light, conservative, quieter pressure at rest)."""
 import numpy as np
+import pytest
 
 from tisph.scene import FLUID
-from tisph.solver import Solver
+
+from conftest import shared_solver
 
 PROBES = [{"name": "eta", "type": "elevation", "x": 0.02}, {"name": "p", "type": "pressure", "x": 0.01, "z": 0.05}]
 MOTION = {"type": "sinusoid", "amplitude": 0.01, "period": 0.5}
 
 
 def series(settings, t_end):
-    solver = Solver(settings)
+    solver = shared_solver(settings)
     rows, next_t = [], 0.0
     while solver.t < t_end:
         if solver.t >= next_t:
@@ -20,6 +22,7 @@ def series(settings, t_end):
     return solver, np.array(rows)
 
 
+@pytest.mark.slow
 def test_linear_and_tait_eos_agree_while_density_varies_little(small_settings):
     """|rho/rho0 - 1| stays below 0.5% here, where Tait's curvature (gamma - 1)/2 (rho/rho0 - 1)
     changes the pressure by under 2%: the wave and the wall pressure must agree to that."""
@@ -40,7 +43,7 @@ def diffusion_rate(small_settings, rho_of, model="molteni"):
     """The density rate that diffusion alone adds, for fluid densities rho_of(x, rho)."""
     rates = {}
     for name in ("none", model):
-        solver = Solver(small_settings(physics={"density_diffusion": name}))
+        solver = shared_solver(small_settings(physics={"density_diffusion": name}))
         d = solver.particles.state.to_numpy()
         fluid = d["kind"] == FLUID
         d["rho"][fluid] = rho_of(d["x"][fluid], d["rho"][fluid])
@@ -70,6 +73,7 @@ def test_diffusion_moves_density_from_dense_to_light_and_conserves_mass(small_se
     assert abs(np.sum(volume[fluid] * extra[fluid])) < 1e-12 * np.sum(volume[fluid] * np.abs(extra[fluid]))
 
 
+@pytest.mark.slow
 def test_diffusion_lowers_pressure_noise_in_still_water(small_settings):
     """Still water after the start: the pressure's fluctuation in time at two probes, and the
     particles' spread about the hydrostatic line at the end.
@@ -83,7 +87,7 @@ def test_diffusion_lowers_pressure_noise_in_still_water(small_settings):
               {"name": "p2", "type": "pressure", "x": 0.05, "z": 0.1}]
     wobble, spread = {}, {}
     for name in ("none", "molteni", "fourtakas"):
-        solver = Solver(small_settings(physics={"density_diffusion": name}, probes=probes))
+        solver = shared_solver(small_settings(physics={"density_diffusion": name}, probes=probes))
         rows = []
         while solver.t < 0.4:
             assert solver.step(), solver.reason

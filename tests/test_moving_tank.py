@@ -3,12 +3,13 @@ import numpy as np
 import pytest
 
 from tisph.motion import Sinusoid
-from tisph.solver import Solver
+
+from conftest import shared_solver
 
 
 def test_boundary_follows_the_motion_and_mass_is_conserved(small_settings):
     s = small_settings(motion={"type": "sinusoid", "amplitude": 0.01, "period": 0.5})
-    solver = Solver(s)
+    solver = shared_solver(s)
     nb = solver.particles.n_boundary
     ref = solver.initial.x[:nb]
     motion = Sinusoid(0.01, 0.5)
@@ -32,7 +33,7 @@ def test_boundary_follows_the_motion_and_mass_is_conserved(small_settings):
 def test_the_fluid_starts_inside_the_displaced_tank(small_settings):
     """S(0) = A: the tank starts displaced, and the water must start inside it, at rest."""
     s = small_settings(motion={"type": "sinusoid", "amplitude": 0.05, "period": 0.5})
-    solver = Solver(s)
+    solver = shared_solver(s)
     f = solver.fluid_state()
     walls = solver.particles.by_id()["x"][: solver.particles.n_boundary]
     assert solver.tank_x() == pytest.approx(0.05)

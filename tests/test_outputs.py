@@ -7,6 +7,8 @@ import sys
 import time
 import xml.etree.ElementTree as ET
 
+import shutil
+
 import h5py
 import numpy as np
 import pytest
@@ -48,10 +50,18 @@ def test_hdf5_round_trip(tmp_path):
         assert ds.compression == "gzip" and ds.chunks is not None
 
 
-def test_xdmf_parses_and_names_datasets_that_exist(tmp_path):
-    assert main(["run", str(SCENE), "--out", str(tmp_path / "r"), "--t-end", "0.04", *FAST]) == 0
-    h5 = tmp_path / "r" / "snapshots.h5"
-    root = ET.parse(tmp_path / "r" / "snapshots.xdmf").getroot()
+@pytest.fixture(scope="module")
+def short_run(tmp_path_factory):
+    """One finished run to t = 0.04 s (snapshots at 0, 0.02, 0.04), for the tests that only read
+    it; a test that changes it works on a copy."""
+    out = tmp_path_factory.mktemp("short") / "r"
+    assert main(["run", str(SCENE), "--out", str(out), "--t-end", "0.04", *FAST]) == 0
+    return out
+
+
+def test_xdmf_parses_and_names_datasets_that_exist(short_run):
+    h5 = short_run / "snapshots.h5"
+    root = ET.parse(short_run / "snapshots.xdmf").getroot()
     grids = root.findall("./Domain/Grid/Grid")
     times = [float(g.find("Time").get("Value")) for g in grids]
     with h5py.File(h5) as f:
@@ -72,10 +82,10 @@ def rows(path):
         return list(csv.reader(f))
 
 
-def test_resume_equals_uninterrupted(tmp_path):
+def test_resume_equals_uninterrupted(tmp_path, short_run):
     whole, split = tmp_path / "whole", tmp_path / "split"
     assert main(["run", str(SCENE), "--out", str(whole), "--t-end", "0.08", *FAST]) == 0
-    assert main(["run", str(SCENE), "--out", str(split), "--t-end", "0.04", *FAST]) == 0
+    shutil.copytree(short_run, split)  # a run stopped at 0.04 s
     assert main(["run", "--resume", str(split), "--t-end", "0.08"]) == 0
     a, b = rows(whole / "probes.csv"), rows(split / "probes.csv")
     assert len(a) > 8
@@ -142,7 +152,7 @@ def test_sigkill_leaves_a_readable_csv_and_no_final_names(tmp_path):
 
 
 @pytest.mark.parametrize("content", [b"", b"not hdf5 at all", None])
-def test_truncated_or_foreign_files_are_clear_errors(tmp_path, capsys, content):
+def test_truncated_or_foreign_files_are_clear_errors(tmp_path, capsys, content, short_run):
     run_dir = tmp_path / "r"
     run_dir.mkdir()
     target = run_dir / "checkpoint.h5"
@@ -156,19 +166,16 @@ def test_truncated_or_foreign_files_are_clear_errors(tmp_path, capsys, content):
         err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
         assert len(err) == 1 and "checkpoint.h5" in err[0] and "Traceback" not in err[0]
     # a real snapshot file cut short
-    assert main(["run", str(SCENE), "--out", str(tmp_path / "ok"), "--t-end", "0.02", *FAST]) == 0
-    capsys.readouterr()
-    good = (tmp_path / "ok" / "snapshots.h5").read_bytes()
+    good = (short_run / "snapshots.h5").read_bytes()
     cut = tmp_path / "cut.h5"
     cut.write_bytes(good[: len(good) // 2])
     assert main(["inspect", str(cut)]) == 2
     assert "cut.h5" in capsys.readouterr().err
 
 
-def test_inspect_prints_times_counts_and_fields(tmp_path, capsys):
-    assert main(["run", str(SCENE), "--out", str(tmp_path / "r"), "--t-end", "0.04", *FAST]) == 0
+def test_inspect_prints_times_counts_and_fields(short_run, capsys):
     capsys.readouterr()
-    assert main(["inspect", str(tmp_path / "r" / "snapshots.h5")]) == 0
+    assert main(["inspect", str(short_run / "snapshots.h5")]) == 0
     text = capsys.readouterr().out
     assert "snapshots: 3" in text and "times: 0 .. 0.04" in text and "rho float64" in text
     assert "still_tank" in text

@@ -4,9 +4,8 @@ import pytest
 
 from tisph.config import ConfigError, settings_from_dict
 from tisph.probes import surface_height
-from tisph.solver import Solver
 
-from conftest import merge
+from conftest import merge, shared_solver
 
 DP = 0.01
 COLUMN = {
@@ -24,7 +23,7 @@ COLUMN = {
 
 
 def test_probes_at_rest_read_the_still_state():
-    solver = Solver(settings_from_dict(COLUMN))
+    solver = shared_solver(settings_from_dict(COLUMN))
     eta, eta_mp, eta_dry, p_mid, p_dry = solver.measure()
     assert abs(eta) < 0.05 * DP  # the kernel fraction crosses 0.5 at the block's top face
     assert eta_mp == pytest.approx(0.0, abs=1e-12)  # top particle at 0.2 - dp/2, plus dp/2

@@ -6,7 +6,8 @@ import numpy as np
 
 from tisph.motion import Sinusoid
 from tisph.runner import Progress, run
-from tisph.solver import Solver
+
+from conftest import shared_solver
 
 
 class FakeTerminal(io.StringIO):
@@ -62,7 +63,7 @@ def test_motion_file_reproduces_the_sinusoid(small_settings, tmp_path):
     np.savetxt(table, np.column_stack([t, [motion.position(x) for x in t]]), delimiter=",", header="t,x")
     results = []
     for m in ({"type": "sinusoid", "amplitude": 0.01, "period": 0.4}, {"type": "file", "file": str(table)}):
-        solver = Solver(small_settings(motion=m))
+        solver = shared_solver(small_settings(motion=m))
         while solver.t < 0.1 and solver.step():
             pass
         results.append(solver.fluid_state()["v"])
@@ -73,7 +74,7 @@ def test_motion_file_reproduces_the_sinusoid(small_settings, tmp_path):
 
 
 def test_a_failed_step_keeps_the_last_good_state(small_settings):
-    solver = Solver(small_settings(domain={"rho_max": 1001.0}))
+    solver = shared_solver(small_settings(domain={"rho_max": 1001.0}))
     for _ in range(3):
         solver.integrator.predictor(0.0, 0.0, 0.0)  # a no-op stage: level n saved
     before = solver.particles.by_id()
@@ -89,7 +90,7 @@ def test_a_failed_step_keeps_the_last_good_state(small_settings):
 
 
 def test_a_particle_inside_a_wall_is_caught(small_settings):
-    solver = Solver(small_settings())
+    solver = shared_solver(small_settings())
     d = solver.particles.state.to_numpy()
     fluid = np.flatnonzero(d["kind"] == 0)
     d["x"][fluid[0]] = [-0.012, 0.1]  # behind the first layer of the left wall

@@ -4,9 +4,8 @@ import math
 import pytest
 
 from tisph.config import load_settings
-from tisph.solver import Solver
 
-from conftest import SCENES
+from conftest import SCENES, shared_solver
 
 SCENE_FILES = sorted(p.name for p in SCENES.glob("*.toml"))
 
@@ -22,7 +21,7 @@ def test_scene_runs_a_few_steps(name):
     own = load_settings(SCENES / name)
     # the tanks at 0.025 m (their baffle one particle thick); a small validation channel at its own dp
     s = load_settings(SCENES / name, {"resolution.dp": 0.025}) if own["tank.length"] > 0.5 else own
-    solver = Solver(s)
+    solver = shared_solver(s)
     for _ in range(3):
         assert solver.step(), solver.reason
     values = solver.measure()

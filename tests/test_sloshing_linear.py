@@ -20,6 +20,8 @@ from tisph.solver import Solver
 
 from conftest import SCENES
 
+pytestmark = pytest.mark.slow  # 2 s of the thesis tank
+
 T_END = 2.0
 
 

@@ -1,7 +1,8 @@
 """A mirror-symmetric start stays mirror-symmetric (and an asymmetric forcing breaks it)."""
 import numpy as np
 
-from tisph.solver import Solver
+from conftest import shared_solver
+
 
 L = 0.3
 
@@ -13,7 +14,7 @@ def mirror_partner(x):
 
 def mirror_error(small_settings, **extra):
     s = small_settings(fluid={"depth": 0.15, "x_min": 0.1, "x_max": 0.2}, **extra)
-    solver = Solver(s)
+    solver = shared_solver(s)
     partner = mirror_partner(solver.fluid_state()["x"] - [solver.tank_x(), 0.0])
     while solver.t < 0.1 and solver.step():
         pass

@@ -6,6 +6,8 @@ from tisph.scene import FLUID
 from tisph.solver import Solver
 from tisph.models.turbulence import sps_delta
 
+from conftest import shared_solver
+
 COLLAPSE = {"depth": 0.15, "x_min": 0.0, "x_max": 0.15}
 LAMINAR = {"viscosity": "laminar", "nu": 1e-5}
 
@@ -22,8 +24,8 @@ def run(solver, steps=60):
 
 
 def test_sps_with_zero_constants_is_laminar_to_round_off(small_settings):
-    laminar = run(Solver(collapse(small_settings)))
-    zero = run(Solver(collapse(small_settings, turbulence="sps", cs=0.0, ci=0.0)))
+    laminar = run(shared_solver(collapse(small_settings)))
+    zero = run(shared_solver(collapse(small_settings, turbulence="sps", cs=0.0, ci=0.0)))
     np.testing.assert_allclose(zero["x"], laminar["x"], rtol=0, atol=1e-14)
     np.testing.assert_allclose(zero["v"], laminar["v"], rtol=0, atol=1e-12)
 
@@ -39,7 +41,7 @@ def test_sps_and_mixing_length_differ_exactly_by_the_isotropic_term(small_settin
     """With the same length scale (C_s h of mixing length = C_s Delta of SPS) the two
     stresses differ by -2/3 C_I Delta^2 |S|^2 on the diagonal, and by nothing else."""
     s = collapse(small_settings, turbulence="sps")
-    solver = Solver(s)
+    solver = shared_solver(s)
     run(solver)
     saved = solver.save_state()
     sps = stress_by_id(solver)
