@@ -168,3 +168,27 @@ def test_what_the_launch_does_not_cover_is_stepped_one_by_one(shaken, launches, 
         extra = {"motion": {"type": "file", "file": str(table)}}
     assert_same_run(*both_runs(shaken(**extra), 30, **options))
     assert launches == []
+
+
+def test_the_live_windows_motion_is_launched_too(shaken, launches):
+    """The live window's adjustable sinusoid, its period changed on the way: `advance` launches
+    it and gives the run of `step` (to round-off: the kernel may fuse A cos(omega t + phase)'s
+    multiply-add); during an amplitude ramp, and before one, it steps one by one."""
+    from tisph.live.motion import AdjustableSinusoid
+    from tisph.solver import Solver
+
+    records = []
+    for advance in (False, True):
+        motion = AdjustableSinusoid(0.02, 0.3, 0.04)
+        solver = Solver(shaken(), motion=motion)
+        stepped(solver, 20, advance=False)
+        motion.set_period(solver.t, 0.25)
+        records.append(record(stepped(solver, 60, advance)))
+    assert_same_run(*records)
+    assert sum(n for _, n in launches) > 30
+    launches.clear()
+    motion.set_amplitude(solver.t, 0.03)  # a ramp over one period from now
+    assert motion.launch_form(solver.t) is None
+    steps = solver.steps
+    stepped(solver, 10, advance=True)
+    assert launches == [] and solver.steps == steps + 10

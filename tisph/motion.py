@@ -22,11 +22,12 @@ class Motion:
         """(min S, max S) over [0, t_end], for sizing the neighbour grid."""
         return 0.0, 0.0
 
-    def launch_form(self):
-        """(moving, amplitude, omega) by which a fused launch (`stepping.stepper`) computes this
-        motion in a kernel, or None: the solver then steps from Python.  A subclass that moves
-        otherwise (overrides `position` or `velocity`) gets None unless it says how."""
-        return (0, 0.0, 0.0) if _moves_as(self, Motion) else None
+    def launch_form(self, t: float):
+        """(moving, amplitude, omega, phase) such that S = amplitude cos(omega t' + phase) from t
+        on, by which a fused launch (`stepping.stepper`) computes the motion in a kernel, or None:
+        the solver then steps from Python.  A subclass that moves otherwise (overrides
+        `position` or `velocity`) gets None unless it says how."""
+        return (0, 0.0, 0.0, 0.0) if _moves_as(self, Motion) else None
 
 
 class Sinusoid(Motion):
@@ -45,8 +46,8 @@ class Sinusoid(Motion):
     def extent(self, t_end: float) -> tuple[float, float]:
         return -self.amplitude, self.amplitude
 
-    def launch_form(self):
-        return (1, self.amplitude, self.omega) if _moves_as(self, Sinusoid) else None
+    def launch_form(self, t: float):
+        return (1, self.amplitude, self.omega, 0.0) if _moves_as(self, Sinusoid) else None
 
 
 class Table(Motion):

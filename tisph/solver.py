@@ -264,7 +264,7 @@ class Solver:
         motion; otherwise, and for the step of a sort, this is `step()`."""
         if self.status != "ok":
             return False
-        if (self._forces_fresh or self.motion.launch_form() is None
+        if (self._forces_fresh or self.motion.launch_form(self.t) is None
                 or not isinstance(self.integrator, Symplectic) or self.models.turbulent
                 or not self.interaction.has_list or not self._cells_hold(self.motion.position(self.t))):
             return self.step()

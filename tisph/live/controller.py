@@ -14,6 +14,7 @@ change, with three costs:
 """
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -21,6 +22,7 @@ from ..config import PARAM_BY_KEY, ConfigError, Settings, settings_from_dict
 from ..models import Models
 from ..analysis.linear_sloshing import LinearSloshing
 from ..solver import Solver
+from ..stepping.stepper import STEPS_PER_LAUNCH
 from .motion import AdjustableSinusoid
 
 SWITCHES = ("kernel", "eos", "viscosity", "turbulence", "density_diffusion", "integrator")
@@ -170,17 +172,22 @@ class Controller:
         return ok
 
     def advance(self, budget_s: float, max_steps: int = 100000) -> int:
-        """Step while the wall-clock budget lasts (the frame's share); returns the steps taken."""
+        """Step while the wall-clock budget lasts (the frame's share); returns the steps taken.
+
+        The steps go through `Solver.advance`, several in one launch where it can, each run
+        stopping at the next sample of the plot."""
         if self.paused or self.solver.status != "ok":
             return 0
         solver = self.solver
         t0, sim0, n = time.perf_counter(), solver.t, 0
         while n < max_steps:
-            if not solver.step():
+            before = solver.steps
+            ok = solver.advance(self._next_sample_t(), max_steps=min(max_steps - n, STEPS_PER_LAUNCH))
+            n += solver.steps - before
+            if not ok:
                 self.paused = True
                 self.message = f"unstable: {solver.reason} (reset or change the models)"
                 break
-            n += 1
             self._sample()
             if time.perf_counter() - t0 >= budget_s:
                 break
@@ -189,6 +196,12 @@ class Controller:
             self._last = Stats(solver.t, solver.steps, solver.n_particles, solver.n_particles * n / wall,
                                (solver.t - sim0) / wall, solver.status, solver.reason)
         return n
+
+    def _next_sample_t(self) -> float:
+        """When the plot takes its next value: the first step at or past it samples."""
+        if not self.settings.probes:
+            return math.inf
+        return self.series_t[-1] + self.settings["output.interval"] - 1e-12 if self.series_t else self.solver.t
 
     def _sample(self) -> None:
         """Keep the wave probe's value every output interval, for the live plot."""

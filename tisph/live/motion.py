@@ -17,7 +17,7 @@ class AdjustableSinusoid(Motion):
 
     def __init__(self, amplitude: float, period: float, max_amplitude: float):
         self.max_amplitude = max_amplitude
-        self.t0, self.theta0 = 0.0, 0.0
+        self.phase = 0.0  # theta(t) = omega t + phase
         self.omega = 2.0 * math.pi / period
         self.a_from = self.a_to = amplitude
         self.ramp_t0, self.ramp_span = 0.0, period
@@ -27,7 +27,7 @@ class AdjustableSinusoid(Motion):
         return 2.0 * math.pi / self.omega
 
     def theta(self, t: float) -> float:
-        return self.theta0 + self.omega * (t - self.t0)
+        return self.omega * t + self.phase
 
     def amplitude(self, t: float) -> float:
         s = min(1.0, max(0.0, (t - self.ramp_t0) / self.ramp_span))
@@ -46,8 +46,16 @@ class AdjustableSinusoid(Motion):
         return -self.max_amplitude, self.max_amplitude
 
     def set_period(self, t: float, period: float) -> None:
-        self.theta0, self.t0 = self.theta(t), t
+        theta = self.theta(t)
         self.omega = 2.0 * math.pi / period
+        self.phase = theta - self.omega * t  # the same theta at t: no jump
+
+    def launch_form(self, t: float):
+        """The fused launch's form (`tisph.motion.Motion.launch_form`) while the amplitude holds
+        from t on: never during a ramp, nor before one (the launch could run into it)."""
+        if self.a_from == self.a_to or t >= self.ramp_t0 + self.ramp_span:
+            return 1, self.amplitude(t), self.omega, self.phase
+        return None
 
     def set_amplitude(self, t: float, amplitude: float) -> None:
         if amplitude > self.max_amplitude:

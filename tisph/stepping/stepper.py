@@ -67,23 +67,25 @@ class Stepper:
         Returns (why it halted, steps completed, of them at the time-step floor, t, the last
         completed step's dt, the dt of the step that excluded particles, drift).
         """
-        moving, amplitude, omega = motion.launch_form()
+        moving, amplitude, omega, phase = motion.launch_form(t)
         self.t[None], self.drift[None] = t, drift
         max_steps = min(max_steps, STEPS_PER_LAUNCH, max(1, PARTICLE_STEPS_PER_LAUNCH // self.ps.n))
         self._run(models, max_steps, t_stop, cfl, dt_min, dt_viscous, skin, sorted_at,
-                  moving, amplitude, omega)
+                  moving, amplitude, omega, phase)
         return (self.halted[None] - 1, self.steps[None], self.floor_steps[None], self.t[None], self.dt_done[None],
                 self.dt[None], self.drift[None])
 
     @ti.func
-    def _tank(self, t, moving, amplitude, omega):
-        """S(t) and dS/dt, as `motion.Sinusoid` computes them in Python (no motion: 0); checked
-        against it to the bit by tests/test_stepper.py."""
+    def _tank(self, t, moving, amplitude, omega, phase):
+        """S(t) and dS/dt of the motion's `launch_form`, A cos(omega t + phase), as `motion.Sinusoid`
+        computes them in Python, to the bit (its phase is 0, and adding it changes no bit), and
+        `live.motion.AdjustableSinusoid` too, but for the last bit where the compiler fuses the
+        multiply-add (no motion: 0); checked against step() by tests/test_stepper.py."""
         s: ti.f64 = 0.0
         v: ti.f64 = 0.0
         if moving:
-            s = amplitude * ti.cos(omega * t)
-            v = -amplitude * omega * ti.sin(omega * t)
+            s = amplitude * ti.cos(omega * t + phase)
+            v = -amplitude * omega * ti.sin(omega * t + phase)
         return s, v
 
     @ti.func
@@ -93,7 +95,7 @@ class Stepper:
     @ti.kernel
     def _run(self, models: ti.template(), max_steps: ti.i32, t_stop: ti.f64, cfl: ti.f64, dt_min: ti.f64,
              dt_viscous: ti.f64, skin: ti.f64, sorted_at: ti.f64, moving: ti.i32, amplitude: ti.f64,
-             omega: ti.f64):
+             omega: ti.f64, phase: ti.f64):
         self.stage[None], self.halted[None], self.steps[None], self.floor_steps[None] = 0, 0, 0, 0
         ti.loop_config(serialize=True)
         for k in range(4 * STEPS_PER_LAUNCH):
@@ -111,7 +113,7 @@ class Stepper:
                     self._stage_chunk(models, consts, rho0, stage % 4, begin, ti.min(begin + CHUNK, self.ps.n))
                     if ti.atomic_add(self.done[stage], 1) == self.chunks - 1:  # the stage's last chunk
                         self._between_stages(stage % 4, max_steps, t_stop, cfl, dt_min, dt_viscous, skin,
-                                             sorted_at, moving, amplitude, omega)
+                                             sorted_at, moving, amplitude, omega, phase)
                         ti.atomic_add(self.stage[None], 1)  # after the stores above: releases the next stage
                     chunk = ti.atomic_add(self.taken[stage], 1)
                 while ti.atomic_add(self.stage[None], 0) == stage:
@@ -137,7 +139,7 @@ class Stepper:
 
     @ti.func
     def _between_stages(self, kind, max_steps, t_stop, cfl, dt_min, dt_viscous, skin, sorted_at, moving,
-                        amplitude, omega):
+                        amplitude, omega, phase):
         """What `Solver.step` does in Python after stage `kind` (one worker, the stage complete)."""
         it = self.interaction
         t = self.t[None]
@@ -157,7 +159,7 @@ class Stepper:
                 half = 0.5 * dt
                 v_max = ti.cast(it.v_max[None], ti.f64)
                 drift = self.drift[None] + half * v_max  # x^{n+1/2} - x^n = dt/2 v^n
-                s_half, v_half = self._tank(t + half, moving, amplitude, omega)
+                s_half, v_half = self._tank(t + half, moving, amplitude, omega, phase)
                 if not cells_hold(drift, s_half, sorted_at, skin):
                     self._halt(SORT_DUE_MID_STEP)  # the forces at level n stay for Python's step
                 else:
@@ -167,7 +169,7 @@ class Stepper:
         elif kind == 1:
             it.clear_reductions()
         elif kind == 2:
-            self.tank[2], self.tank[3] = self._tank(t + self.dt[None], moving, amplitude, omega)
+            self.tank[2], self.tank[3] = self._tank(t + self.dt[None], moving, amplitude, omega, phase)
             self.integrator.clear_exclusions()
         else:
             dt = self.dt[None]
@@ -185,7 +187,7 @@ class Stepper:
                 if self.steps[None] >= max_steps or t >= t_stop:
                     self._halt(REACHED)
                 else:
-                    shift, _ = self._tank(t, moving, amplitude, omega)
+                    shift, _ = self._tank(t, moving, amplitude, omega, phase)
                     if not cells_hold(self.drift[None], shift, sorted_at, skin):
                         self._halt(SORT_DUE)
                     else:
