@@ -12,7 +12,7 @@ restores the state), take a few steps to leave the start, then
 2. time `--steps` more one at a time (`Solver.step`): plainly, for the time and the
    launches a step; then with a device sync around each phase of the step (neighbour
    search `grid.sort`, forces `interaction.evaluate`, integration: the integrator's
-   stages and exclusion checks, the time-step reduction), for the split of a step;
+   stages and exclusion checks, the time-step rule `Solver.cfl_time_step`), for the split of a step;
    what is left of a step is `other` (motion, Python);
 3. time the probes (`probes.measure`) and a snapshot write per call, and amortise
    them over the steps between two probe rows and two snapshots of the scene.
@@ -50,7 +50,7 @@ class PhaseTimer:
         integ = solver.integrator
         self.targets = [(solver.grid, "sort", "neighbour_search"),
                         (solver.interaction, "evaluate", "forces"),
-                        (solver.interaction, "time_step", "time_step")]
+                        (solver, "cfl_time_step", "time_step")]
         self.targets += [(integ, name, "integration") for name in
                          ("predictor", "corrector", "step", "new_exclusions", "back_to_level_n")
                          if hasattr(integ, name)]
