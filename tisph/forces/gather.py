@@ -48,7 +48,6 @@ class GatherPass:
                 tau = self._stress(models, a, ps.cell[a])
             self.tau[a] = tau
 
-
     @ti.func
     def _boundary_sum(self, models: ti.template(), a, ca):
         """DBC: a boundary particle's density rate, from its fluid neighbours only."""

@@ -27,7 +27,6 @@ def _larger(x, y):
     return ti.select(x > y, x, y)
 
 
-
 class PairTerms:
     """The pair physics and the reductions, shared by every traversal of `Interaction`."""
 
@@ -36,7 +35,6 @@ class PairTerms:
         self.acc_max[None] = 0.0
         self.dt_cv_min[None] = 1e30
         self.v_max[None] = 0.0
-
 
     @ti.func
     def _prepare(self, models: ti.template(), i):

@@ -40,7 +40,6 @@ class RuntimeParams:
         return float(getattr(self, name)[None])
 
 
-
 @ti.func
 def pair_constants(prm: ti.template(), models: ti.template()):
     """The numbers every pair needs, read once per particle: the pair loops store to fields,
