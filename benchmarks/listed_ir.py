@@ -3,10 +3,10 @@
     python benchmarks/listed_ir.py [--precision f64|f32]
 
 Builds a small shaken tank with `print_kernel_llvm_ir_optimized`, takes steps until the
-neighbour list is used, and counts, in the IR Taichi prints (a child process's stdout), the
-vector types and gathers of the listed kernel (Taichi writes each kernel's IR to a
-`taichi_kernel_cpu_llvm_ir_optimized_*.ll` file in the working directory): `<4 x double>` and `llvm.masked.gather` in
-f64 on AVX2 are what makes the listed pass fast (docs/benchmarks.md).  Run it on two trees
+neighbour list is used, and counts the vector types and vector square roots in the listed
+kernel's IR (Taichi writes each kernel's IR to a `taichi_kernel_cpu_llvm_ir_optimized_*.ll`
+file in the working directory), with a digest of that IR: `<4 x double>` arithmetic in f64
+on AVX2 is what makes the listed pass fast (docs/benchmarks.md).  Run it on two trees
 (PYTHONPATH=OTHER_TREE) to check that a refactoring left the loop as it was.  Figures are
 printed, never asserted.
 """

@@ -3,7 +3,7 @@ import os
 
 import pytest
 
-from tisph import backend
+from tisph import archs
 from tisph.cli import main
 
 BASE = """
@@ -128,7 +128,7 @@ def test_bad_command(case, tmp_path, capsys):
     assert not out.exists()
 
 
-@pytest.mark.skipif(backend.cuda_available(), reason="this machine has CUDA")
+@pytest.mark.skipif(archs.cuda_available(), reason="this machine has CUDA")
 def test_cuda_where_absent_says_so_and_points_to_cpu(tmp_path, capsys):
     out = tmp_path / "out"
     code, lines = run_cli(capsys, "run", good_scene(tmp_path), "--out", out, "--arch", "cuda")

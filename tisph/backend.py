@@ -12,8 +12,6 @@ import taichi as ti
 
 from . import archs
 
-ARCHS, PRECISIONS = archs.ARCHS, archs.PRECISIONS  # the values offered live in tisph.archs (no Taichi there)
-cuda_available = archs.cuda_available
 _current: tuple[str, str] | None = None
 
 

@@ -271,7 +271,7 @@ class Solver:
             return self.step()
         if self._stepper is None:
             self._stepper = Stepper(self.particles, self.interaction, self.integrator, self.prm, self._serial)
-        dt_viscous = min(self._viscous_limit(), 1e300)
+        dt_viscous = min(self._viscous_limit(), 1e300)  # no inf: the kernel's fast math assumes none
         why, steps, floor_steps, t, dt_done, dt, self._drift = self._stepper.run(
             self.models, self.t, self._drift, t_stop, max_steps, self.settings["time.cfl"], self.dt_min, dt_viscous,
             self.skin, self._sorted_at[0], self.motion)

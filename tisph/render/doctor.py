@@ -36,7 +36,7 @@ ICD_DIRS = ("/usr/share/vulkan/icd.d", "/etc/vulkan/icd.d", "/usr/local/share/vu
 def arch_status(arch: str) -> tuple[bool, str]:
     """(works, detail) for a Taichi arch, from a child process."""
     if arch == "cuda":
-        from ..backend import cuda_available
+        from ..archs import cuda_available
 
         if not cuda_available():
             return False, "no CUDA driver or device (libcuda not found, or Taichi cannot use it)"
