@@ -58,3 +58,13 @@ def small_settings():
     def make(**sections):
         return settings_from_dict(merge(SMALL_TANK, sections))
     return make
+
+
+def skip_or_fail(reason: str):
+    """Skip a test whose machine lacks something (Vulkan, Xvfb); under CI (`CI=true`, which
+    .ci/run's machine has, with everything installed) the lack is a failure, not a skip."""
+    import os
+
+    if os.environ.get("CI") == "true":
+        pytest.fail(f"CI=true, and {reason}")
+    pytest.skip(reason)

@@ -39,17 +39,19 @@ SCRIPT = textwrap.dedent("""
 
 def on_a_virtual_screen(args: list[str], cwd) -> subprocess.CompletedProcess:
     """Run this Python with `args` under Xvfb; skip where GGUI has no working Vulkan."""
+    from conftest import skip_or_fail
+
+    if shutil.which("xvfb-run") is None:
+        skip_or_fail("xvfb-run (Debian's xvfb) is not installed")
     ok, why = vulkan_status("cpu")
     if not ok:
-        pytest.skip(f"no working Vulkan for GGUI: {why}")
+        skip_or_fail(f"no working Vulkan for GGUI: {why}")
     return subprocess.run(["xvfb-run", "-a", "-s", "-screen 0 1400x900x24", sys.executable, *args],
                           capture_output=True, text=True, timeout=300, cwd=cwd)
 
 
-NEEDS_XVFB = pytest.mark.skipif(shutil.which("xvfb-run") is None, reason="xvfb-run (Debian's xvfb) is not installed")
 
 
-@NEEDS_XVFB
 def test_live_window_runs_switches_and_saves_a_screenshot(tmp_path):
     shot = tmp_path / "live.png"
     done = on_a_virtual_screen(["-c", SCRIPT, str(shot), os.path.dirname(__file__)], tmp_path)
@@ -118,7 +120,6 @@ def test_live_command_bad_options(argv, words, capsys):
         assert w in err[0]
 
 
-@NEEDS_XVFB
 def test_live_command_opens_the_window_and_saves_the_last_frame(tmp_path):
     from conftest import SCENES
 

@@ -1,5 +1,4 @@
 """Pictures: colour maps, SPH vorticity, both renderers on a fixed particle set, the movie writer."""
-import os
 
 import numpy as np
 import pytest
@@ -130,11 +129,11 @@ def fixed_state():
 
 
 def ggui_or_skip():
+    from conftest import skip_or_fail
+
     works, why = detect.vulkan_status("cpu")
-    if not works:
-        if os.environ.get("CI"):  # .ci/run installs mesa-vulkan-drivers: there the GGUI path must be tested
-            pytest.fail(f"GGUI does not work in CI ({why})")
-        pytest.skip(f"GGUI needs Vulkan ({why}); apt-get install mesa-vulkan-drivers")
+    if not works:  # .ci/run installs mesa-vulkan-drivers: there the GGUI path must be tested
+        skip_or_fail(f"GGUI needs Vulkan ({why}); apt-get install mesa-vulkan-drivers")
     from tisph.render.ggui import GGUIRenderer
 
     return GGUIRenderer()

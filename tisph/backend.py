@@ -22,7 +22,10 @@ def init(arch: str = "cpu", precision: str = "f64", **taichi_options) -> None:
     global _current
     if _current == (arch, precision):
         return
-    archs.check(arch, precision)  # ConfigError for a value not offered, or CUDA where it is missing
+    archs.check(arch, precision, device=False)  # ConfigError for a value not offered
+    arch, precision = archs.resolve(arch, precision)  # gpu: cuda or vulkan; ConfigError where it is missing
+    if _current == (arch, precision):
+        return
     if _current is not None:
         ti.reset()
     ti.init(arch=getattr(ti, arch), default_fp=getattr(ti, precision), default_ip=ti.i32,

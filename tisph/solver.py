@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from . import backend
+from . import archs, backend
 from .config import Settings
 from .forces import Interaction, RuntimeParams
 from .grid import Grid
@@ -44,6 +44,7 @@ class Solver:
         `motion`: the tank motion, if not the settings' own (the live window's adjustable one).
         `symmetric`: the pair pass; None picks the symmetric one on CPU and gather on GPUs."""
         backend.init(arch, precision)
+        archs.check_models(*backend.current(), settings.values)
         real = backend.real()
         self.settings = settings
         self._initial_values = dict(settings.values)  # what `restart` returns to

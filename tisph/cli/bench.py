@@ -8,7 +8,7 @@ from pathlib import Path
 from .. import archs
 from ..bench import DEFAULT_DPS, DEFAULT_SCENE, bench_in_child
 from ..config import ConfigError, load_settings
-from .options import add_set, add_target, overrides
+from .options import add_set, add_target, overrides, resolve_target
 
 
 def register(sub) -> dict:
@@ -43,9 +43,12 @@ def command(args) -> int:
     dps = args.dp or (list(DEFAULT_DPS) if args.scene is None else [settings.dp])
     for dp in dps:
         load_settings(scene, {**scene_overrides, "resolution.dp": dp})
-    archs.check(args.arch, args.precision)  # CUDA where it is asked for
+    resolve_target(args)  # gpu: cuda or vulkan; a GPU arch this machine lacks fails here
     print(f"tisph bench: {settings['scene.name']} ({scene}), {args.arch}, {args.precision}, "
           f"{args.steps} steps after compilation")
+    if args.arch == "vulkan" and archs.vulkan_device()["software"]:
+        print(f"tisph bench: the Vulkan device is {archs.vulkan_device()['device']}, Mesa's software lavapipe on "
+              "the CPU: these figures test the GPU code path, they are not a GPU's speed")
     results = []
     for dp in dps:
         print(f"bench: dp = {dp:g} ...", file=sys.stderr, flush=True)

@@ -10,7 +10,7 @@ from pathlib import Path
 
 from .. import archs
 from ..config import ConfigError, load_settings
-from .options import add_set, add_target, overrides
+from .options import add_set, add_target, overrides, resolve_target
 
 
 def register(sub) -> dict:
@@ -38,6 +38,7 @@ def cmd_live(args) -> int:
     from .. import backend
     from ..render.detect import vulkan_status
 
+    resolve_target(args)
     backend.init(args.arch, args.precision)
     if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         raise ConfigError("live: no display to open a window on (DISPLAY is not set); run it on a desktop, "

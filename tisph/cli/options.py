@@ -7,7 +7,9 @@ The arch and precision values and their check are `tisph.archs` (no Taichi behin
 from __future__ import annotations
 
 import argparse
+import sys
 
+from .. import archs
 from ..config import ConfigError, parse_override
 
 EXIT_CASE_FAILED = 1  # tisph sweep: a case failed (the table is written all the same)
@@ -34,8 +36,14 @@ def overrides(args, dp: bool = True) -> dict:
 
 def add_target(p: argparse.ArgumentParser, arch_default: str | None = "cpu", what: str = "") -> None:
     """--arch and --precision (checked with tisph.archs.check when the command runs)."""
-    p.add_argument("--arch", default=arch_default, help="cpu (default) or cuda" + what)
+    p.add_argument("--arch", default=arch_default, help="cpu (default), cuda, vulkan, or gpu (CUDA, else Vulkan)" + what)
     p.add_argument("--precision", default="f64", help="f64 (default) or f32" + what)
+
+
+def resolve_target(args) -> None:
+    """--arch and --precision as the run gets them (`tisph.archs.resolve`): gpu becomes cuda or
+    vulkan, and f32 where a Vulkan device has no f64 and gpu was asked (said on stderr)."""
+    args.arch, args.precision = archs.resolve(args.arch, args.precision, notice=sys.stderr)
 
 
 def add_set(p: argparse.ArgumentParser, help: str) -> None:

@@ -16,7 +16,7 @@ from pathlib import Path
 
 from .. import archs
 from ..config import ConfigError
-from .options import EXIT_UNSTABLE, add_set, add_target, overrides
+from .options import EXIT_UNSTABLE, add_set, add_target, overrides, resolve_target
 
 QUANTITY_NAMES = ("velocity", "vorticity")
 RENDERERS = ("auto", "ggui", "fallback")
@@ -137,6 +137,7 @@ def cmd_compare(args) -> int:
     if scene_overrides and all(s.settings is None for s in sources):
         raise ConfigError("--dp, --set: apply to scene files; every argument is a finished run")
     _needs_picture_packages("compare", video=False)
+    resolve_target(args)
     backend.init(args.arch, args.precision)
     from ..render import detect
     from ..render.frame import render, save_png
@@ -169,5 +170,5 @@ def cmd_doctor(args) -> int:
 def register(sub) -> dict:
     """Add `compare` and `doctor` to tisph's subcommands; returns {name: function(args) -> int}."""
     _add_compare(sub)
-    sub.add_parser("doctor", help="which archs (cpu, cuda) and which renderer (GGUI or fallback) work here")
+    sub.add_parser("doctor", help="which archs (cpu, cuda, vulkan) and which renderer (GGUI or fallback) work here")
     return {"compare": cmd_compare, "doctor": cmd_doctor}

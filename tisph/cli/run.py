@@ -14,7 +14,7 @@ from pathlib import Path
 from .. import archs
 from ..config import ConfigError, load_settings
 from . import pictures
-from .options import EXIT_UNSTABLE, add_set, add_target, overrides
+from .options import EXIT_UNSTABLE, add_set, add_target, overrides, resolve_target
 
 
 def register(sub) -> dict:
@@ -74,6 +74,7 @@ def cmd_run(args) -> int:
             PARAM_BY_KEY["time.t_end"].check(args.t_end, "--t-end: ")
         from .. import backend
 
+        run.arch, run.precision = archs.resolve(run.arch, run.precision, notice=sys.stderr)
         backend.init(run.arch, run.precision)
         run.frames = pictures.recorder_for(args, run.out_dir, run.arch)
     else:
@@ -86,6 +87,7 @@ def cmd_run(args) -> int:
         from ..motion import motion_from_settings
         from ..runner import Run
 
+        resolve_target(args)
         backend.init(args.arch, args.precision)
         motion_from_settings(settings)  # a bad motion file is an input error: find it before writing
         run = Run(settings, out, arch=args.arch, precision=args.precision,

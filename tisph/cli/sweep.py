@@ -6,7 +6,7 @@ from pathlib import Path
 
 from .. import archs
 from ..config import ConfigError
-from .options import EXIT_CASE_FAILED, EXIT_INTERRUPTED, add_set, add_target, overrides
+from .options import EXIT_CASE_FAILED, EXIT_INTERRUPTED, add_set, add_target, overrides, resolve_target
 
 def register(sub) -> dict:
     """Add `sweep` to tisph's subcommands; returns {name: function(args) -> int}."""
@@ -55,9 +55,10 @@ def command(args) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--out {out}: exists and is not a directory")
+    if not args.scheduler:  # the Dask workers may have a GPU this machine lacks
+        resolve_target(args)
     cases = plan(scene, base, varies, out.absolute(), args.arch, args.precision)  # absolute: for Dask workers too
     sc = choose_scoring(cases[0].settings, args.reference, args.column, args.window, varies)
-    archs.check(args.arch, args.precision, device=not args.scheduler)  # the Dask workers may have CUDA
     out.mkdir(parents=True, exist_ok=True)
     interrupted = sweep.execute(cases, scene, args.arch, args.precision, out, args.workers, args.scheduler)
     keys = [k for k, _ in varies]

@@ -1,4 +1,5 @@
-"""`tisph doctor`: which archs and which renderer work on this machine, and the picture packages.
+"""`tisph doctor`: which archs (cpu, cuda, vulkan: which device, software or GPU, f64 or not) and
+which renderer work on this machine, and the picture packages.
 
 Each arch is tried in a child process (Taichi initialises once per process, and
 a broken driver must not take this one down): a small kernel is compiled and run
@@ -40,6 +41,14 @@ def arch_status(arch: str) -> tuple[bool, str]:
 
         if not cuda_available():
             return False, "no CUDA driver or device (libcuda not found, or Taichi cannot use it)"
+    if arch == "vulkan":
+        from ..archs import vulkan_device
+
+        vk = vulkan_device()
+        if not vk["works"]:
+            return False, vk["detail"]
+        kind = "software (Mesa's lavapipe, on the CPU: not a GPU figure)" if vk["software"] else "a GPU"
+        return True, f"device {vk['device']}: {kind}; f64 {'yes' if vk['f64'] else 'no (runs take --precision f32)'}"
     try:
         with tempfile.TemporaryDirectory() as scratch:
             probe = os.path.join(scratch, "probe.py")  # Taichi reads a kernel's source: a file, not -c
@@ -73,13 +82,13 @@ def report() -> str:
              f"h5py {_version('h5py')}, pillow {_version('pillow')}, imageio {_version('imageio')}, "
              f"imageio-ffmpeg {_version('imageio-ffmpeg')}"]
     working = []
-    for arch in ("cpu", "cuda"):
+    for arch in ("cpu", "cuda", "vulkan"):
         ok, detail = arch_status(arch)
         lines.append(f"arch {arch}: {'works' if ok else 'not available'}: {detail}")
         if ok:
             working.append(arch)
     drivers = vulkan_drivers()
-    for arch in working:
+    for arch in (a for a in working if a != "vulkan"):  # the renderer draws with GGUI on Vulkan either way
         ok, detail = vulkan_status(arch)
         icds = (f"; Vulkan drivers: {', '.join(drivers)}" + (" (lvp: Mesa's software lavapipe)" if "lvp" in drivers
                                                             else "")) if drivers else "; no Vulkan driver installed"
