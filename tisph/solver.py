@@ -44,7 +44,8 @@ class Solver:
         `motion`: the tank motion, if not the settings' own (the live window's adjustable one).
         `symmetric`: the pair pass; None picks the symmetric one on CPU and gather on GPUs."""
         backend.init(arch, precision)
-        archs.check_models(*backend.current(), settings.values)
+        arch, precision = backend.current()  # what `gpu` became, and f32 where its Vulkan has no f64
+        archs.check_models(arch, precision, settings.values)
         real = backend.real()
         self.settings = settings
         self._initial_values = dict(settings.values)  # what `restart` returns to
