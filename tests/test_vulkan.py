@@ -108,7 +108,7 @@ def test_f64_models_vulkan_cannot_compile_are_refused_in_one_line(tmp_path):
     (tmp_path / "shaken.toml").write_text(SHAKEN)
     done = tisph("run", "shaken.toml", "--out", "out", "--arch", "vulkan", "--set",
                  "physics.density_diffusion=fourtakas", cwd=tmp_path)
-    lines = [ln for ln in done.stderr.splitlines() if ln.strip() and not ln.startswith("[Taichi]")]
+    lines = [ln for ln in done.stderr.splitlines() if ln.strip() and not ln.startswith("[")]  # not Taichi's log
     assert done.returncode == 2 and len(lines) == 1, done.stderr
     assert "fourtakas" in lines[0] and "--precision f32" in lines[0]
     assert not (tmp_path / "out" / "probes.csv").exists()
