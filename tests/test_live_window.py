@@ -50,8 +50,6 @@ def on_a_virtual_screen(args: list[str], cwd) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=300, cwd=cwd)
 
 
-
-
 def test_live_window_runs_switches_and_saves_a_screenshot(tmp_path):
     shot = tmp_path / "live.png"
     done = on_a_virtual_screen(["-c", SCRIPT, str(shot), os.path.dirname(__file__)], tmp_path)

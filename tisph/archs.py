@@ -104,15 +104,13 @@ def check_models(arch: str, precision: str, values: dict) -> None:
                           "which Vulkan lacks; use gamma = 7, the linear EOS or --precision f32 on --arch vulkan")
 
 
-def check(arch: str, precision: str, device: bool = True) -> None:
-    """ConfigError for an arch or precision that is not offered, or (`device`) for a GPU arch
-    this machine lacks."""
+def check(arch: str, precision: str) -> None:
+    """ConfigError for an arch or precision that is not offered (whether this machine has the
+    device is `resolve`'s question, asked where a command is about to start Taichi)."""
     if arch not in ARCHS:
         raise ConfigError(f"--arch {arch!r}: must be one of {', '.join(ARCHS)}")
     if precision not in PRECISIONS:
         raise ConfigError(f"--precision {precision!r}: must be one of {', '.join(PRECISIONS)}")
-    if device:
-        resolve(arch, precision)
 
 
 def resolve(arch: str, precision: str, notice=None) -> tuple[str, str]:

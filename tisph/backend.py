@@ -22,7 +22,7 @@ def init(arch: str = "cpu", precision: str = "f64", **taichi_options) -> None:
     global _current
     if _current == (arch, precision):
         return
-    archs.check(arch, precision, device=False)  # ConfigError for a value not offered
+    archs.check(arch, precision)  # ConfigError for a value not offered
     arch, precision = archs.resolve(arch, precision)  # gpu: cuda or vulkan; ConfigError where it is missing
     if _current == (arch, precision):
         return

@@ -31,7 +31,7 @@ def add_arguments(p, dps=None, steps: int = 100) -> None:
 def command(args) -> int:
     if args.steps < 1:
         raise ConfigError(f"--steps {args.steps}: must be an integer >= 1")
-    archs.check(args.arch, args.precision, device=False)
+    archs.check(args.arch, args.precision)
     if args.scene is None and not DEFAULT_SCENE.exists():
         raise ConfigError("bench: give a scene file (the default scenes/sloshing_v1.toml is not installed here)")
     scene = str(Path(args.scene).resolve() if args.scene and Path(args.scene).exists() else args.scene

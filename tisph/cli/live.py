@@ -33,7 +33,7 @@ def cmd_live(args) -> int:
         raise ConfigError(f"--frames {args.frames}: must be at least 1")
     if args.screenshot is not None and (args.frames is None or args.screenshot.suffix.lower() != ".png"):
         raise ConfigError("--screenshot FILE.png: needs --frames N (the last frame is saved)")
-    archs.check(args.arch, args.precision, device=False)  # CUDA itself: when Taichi starts, below
+    archs.check(args.arch, args.precision)  # the device itself: resolve_target, before Taichi starts
     settings = load_settings(args.scene, overrides(args))
     from .. import backend
     from ..render.detect import vulkan_status

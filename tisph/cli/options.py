@@ -35,7 +35,8 @@ def overrides(args, dp: bool = True) -> dict:
 
 
 def add_target(p: argparse.ArgumentParser, arch_default: str | None = "cpu", what: str = "") -> None:
-    """--arch and --precision (checked with tisph.archs.check when the command runs)."""
+    """--arch and --precision (checked with tisph.archs.check when the command runs, resolved to a
+    device with `resolve_target`)."""
     p.add_argument("--arch", default=arch_default, help="cpu (default), cuda, vulkan, or gpu (CUDA, else Vulkan)" + what)
     p.add_argument("--precision", default="f64", help="f64 (default) or f32" + what)
 

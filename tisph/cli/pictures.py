@@ -116,7 +116,7 @@ def _add_compare(sub) -> None:
 
 def cmd_compare(args) -> int:
     _check_colour_options(args, "color")
-    archs.check(args.arch, args.precision, device=False)  # CUDA itself: when Taichi starts, below
+    archs.check(args.arch, args.precision)  # the device itself: resolve_target, before Taichi starts
     if len(args.runs) < 2:
         raise ConfigError("compare: give at least two scene files or run directories")
     if args.at is None or not args.at >= 0:

@@ -65,7 +65,7 @@ def cmd_run(args) -> int:
     pictures.check_run_options(args)
     args.arch_given = args.arch is not None
     args.arch = args.arch or "cpu"
-    archs.check(args.arch, args.precision, device=False)  # CUDA itself: when Taichi starts, below
+    archs.check(args.arch, args.precision)  # the device itself: resolve_target, before Taichi starts
     if args.resume:
         run = _resumed_run(args)
         if args.t_end is not None:

@@ -42,7 +42,7 @@ def command(args) -> int:
     from ..sweep_plan import parse_vary, plan
     from ..sweep_report import choose_scoring, report
 
-    archs.check(args.arch, args.precision, device=False)
+    archs.check(args.arch, args.precision)
     if args.metric not in scoring.METRICS:
         raise ConfigError(f"--metric {args.metric!r}: must be one of {', '.join(scoring.METRICS)}")
     if args.workers is not None and args.workers < 1:
