@@ -1,5 +1,6 @@
 """Shared test set-up: Taichi on CPU in f64, and small scenes built from dicts."""
 import copy
+import os
 from pathlib import Path
 
 import pytest
@@ -10,6 +11,24 @@ from tisph.config import settings_from_dict
 ROOT = Path(__file__).resolve().parent.parent
 SCENES = ROOT / "scenes"
 
+
+def _offline_cache_per_worker() -> None:
+    """Taichi's offline cache of compiled kernels, one folder per pytest-xdist worker (the
+    command-line runs a test starts inherit it), with room for the whole suite's kernels.
+
+    In one shared folder the workers' and their child processes' end-of-run writes
+    contend for its lock, and a writer that fails it loses all its new kernels ("Lock ...
+    failed"); and Taichi's default cap of 100 MB, which the suite's kernels pass, evicts a
+    quarter of them at every exit (least recently used).  Either leaves a "warm" cache cold.
+    The folders are under TISPH_TEST_TICACHE (default ~/.cache/taichi/tisph-tests); the
+    variable is set here in every worker, since workers inherit the controller's."""
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "main")
+    base = Path(os.environ.get("TISPH_TEST_TICACHE", Path.home() / ".cache" / "taichi" / "tisph-tests"))
+    os.environ["TI_OFFLINE_CACHE_FILE_PATH"] = str(base / worker)
+    os.environ["TI_OFFLINE_CACHE_MAX_SIZE_OF_FILES"] = str(1 << 30)  # 1 GiB (a C int)
+
+
+_offline_cache_per_worker()
 backend.init("cpu", "f64")
 
 
@@ -35,22 +54,39 @@ _SHARED = {}
 
 
 def shared_solver(settings, **options):
-    """A `Solver(settings, **options)`, built once per session for equal settings and options
-    and `restart`ed for every later caller: compiling a solver's kernels costs seconds, its
-    steps here milliseconds.  For tests that need a new solver's state, not its identity
-    (`tests/test_restart.py` checks that a restarted solver runs as a new one, to the bit);
-    a given `motion` object cannot be shared."""
-    from tisph.solver import Solver
+    """A `Solver(settings, **options)`, built once per session for settings that differ only
+    in the numbers, models and integrator a restart may change (`solver.RESTART_KEYS`), and
+    `restart`ed as a new solver of these settings for every later caller: compiling a
+    solver's kernels costs seconds, its steps here milliseconds.  For tests that need a new
+    solver's state, not its identity (`tests/test_restart.py` checks that a restarted solver
+    runs as a new one of its settings, to the bit); a given `motion` object cannot be shared."""
+    from tisph.solver import RESTART_KEYS, Solver
 
     assert "motion" not in options, "a solver with its own motion object is not shared"
-    key = (repr(sorted(settings.values.items())), repr(settings.probes), str(settings.base_dir),
+    shape = {k: v for k, v in settings.values.items() if k not in RESTART_KEYS}
+    key = (repr(sorted(shape.items())), repr(settings.probes), str(settings.base_dir),
            tuple(sorted(options.items())))
     solver = _SHARED.get(key)
     if solver is None:
         solver = _SHARED[key] = Solver(settings, **options)
     else:
-        solver.restart()
+        solver.restart(settings)
     return solver
+
+
+@pytest.fixture(autouse=True)
+def shared_run_solvers(monkeypatch):
+    """In-process `tisph run`s (tisph.runner) on CPU in f64 take their solver from
+    `shared_solver` too, as any test does."""
+    from tisph import runner
+    from tisph.solver import Solver
+
+    def new_solver(settings, arch="cpu", precision="f64"):
+        if (arch, precision) == backend.current() == ("cpu", "f64"):
+            return shared_solver(settings)
+        return Solver(settings, arch=arch, precision=precision)
+
+    monkeypatch.setattr(runner.Run, "new_solver", staticmethod(new_solver))
 
 
 @pytest.fixture
@@ -60,11 +96,19 @@ def small_settings():
     return make
 
 
+def advance_to(solver, t_end: float):
+    """Step until t >= t_end or the run fails, by `Solver.advance`: several steps a launch
+    where it can, as `tisph run` steps (tests/test_stepper.py checks that this is the run of
+    `step()` one at a time, to round-off, failures included).  At test sizes a step costs
+    about as much as its launches, so a long run takes a fraction of the time."""
+    while solver.t < t_end and solver.advance(t_end):
+        pass
+    return solver
+
+
 def skip_or_fail(reason: str):
     """Skip a test whose machine lacks something (Vulkan, Xvfb); under CI (`CI=true`, which
     .ci/run's machine has, with everything installed) the lack is a failure, not a skip."""
-    import os
-
     if os.environ.get("CI") == "true":
         pytest.fail(f"CI=true, and {reason}")
     pytest.skip(reason)

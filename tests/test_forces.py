@@ -12,6 +12,8 @@ import pytest
 from tisph.scene import FLUID
 from tisph.solver import Solver
 
+from conftest import shared_solver
+
 
 def wendland_grad_factor(r, h):
     """F = (dW/dr) / r of W = a (1 - q/2)^4 (2q + 1), a = 7 / (4 pi h^2)."""
@@ -120,7 +122,7 @@ def disordered_state(small_settings):
     """A disordered, moving state of the shaken small tank (300 steps), made once: the force
     pass of every variant and traversal is checked at it."""
     if not _DISORDERED:
-        solver = Solver(small_settings(**SHAKEN))
+        solver = shared_solver(small_settings(**SHAKEN))
         for _ in range(300):
             assert solver.step()
         _DISORDERED.append(solver.save_state())
@@ -132,7 +134,7 @@ def test_force_pass_matches_the_plain_transcription(small_settings, extra, paral
     """Both pair passes (symmetric on CPU, gather on GPUs), each in its one-thread and
     multi-thread compilation, and on CPU the listed pass that follows a traversal."""
     s = small_settings(**SHAKEN, **extra)
-    solver = Solver(s, parallel=parallel, symmetric=symmetric)
+    solver = shared_solver(s, parallel=parallel, symmetric=symmetric)  # restarted as s: only its models differ
     solver.load_state(disordered_state(small_settings))
     solver.measure()  # sort and evaluate at that state
     ps = solver.particles
@@ -159,7 +161,7 @@ def test_fourtakas_removes_the_hydrostatic_bias_of_molteni(small_settings):
     """
     rates = {}
     for name in ("molteni", "fourtakas"):
-        solver = Solver(small_settings(physics={"density_diffusion": name}))
+        solver = shared_solver(small_settings(physics={"density_diffusion": name}))
         solver.measure()
         fluid = solver.particles.state.kind.to_numpy() == FLUID
         rates[name] = np.abs(solver.particles.drho.to_numpy()[fluid]).max()
@@ -198,7 +200,7 @@ def reference_turbulence_acc(x, v, rho, kind, s, mass):
 @pytest.mark.parametrize("model", ["sps", "mixing_length"])
 def test_turbulence_term_matches_the_plain_transcription(small_settings, model, symmetric):
     s = small_settings(**SHAKEN, physics={"viscosity": "laminar", "nu": 1e-4, "turbulence": model, "cs": 0.6})
-    solver = Solver(s, symmetric=symmetric)
+    solver = shared_solver(s, symmetric=symmetric)
     solver.load_state(disordered_state(small_settings))
     solver.measure()
     with_model = solver.particles.acc.to_numpy()

@@ -18,7 +18,7 @@ def settled(request):
     s = settings_from_dict(merge(SMALL_TANK, {"time": {"t_end": 1.0}, "probes": probes}))
     solver = Solver(s)
     rows = []
-    while solver.t < 0.8 and solver.step():
+    while solver.t < 0.8 and solver.advance(max_steps=50 - solver.steps % 50):  # several steps a launch
         if solver.t > 0.5 and solver.steps % 50 == 0:  # after the start-up pressure waves
             rows.append(solver.measure())
     return solver, np.array(rows)

@@ -18,7 +18,7 @@ def series(settings, t_end):
         if solver.t >= next_t:
             rows.append(solver.measure())
             next_t += 0.01
-        assert solver.step(), solver.reason
+        assert solver.advance(next_t), solver.reason  # several steps a launch, to the first past next_t
     return solver, np.array(rows)
 
 
@@ -90,7 +90,7 @@ def test_diffusion_lowers_pressure_noise_in_still_water(small_settings):
         solver = shared_solver(small_settings(physics={"density_diffusion": name}, probes=probes))
         rows = []
         while solver.t < 0.4:
-            assert solver.step(), solver.reason
+            assert solver.advance(max_steps=5 - solver.steps % 5), solver.reason  # several steps a launch
             if solver.t > 0.1 and solver.steps % 5 == 0:
                 rows.append(solver.measure())
         wobble[name] = np.std(np.array(rows), axis=0)

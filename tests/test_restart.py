@@ -2,6 +2,7 @@
 share compiled solvers through it (conftest's `shared_solver`), so a difference here would
 leak one test's state into the next."""
 import numpy as np
+import pytest
 
 from tisph.solver import Solver
 
@@ -45,11 +46,37 @@ def test_a_restarted_solver_runs_as_a_new_one(small_settings):
     assert_identical(run(solver), fresh)
 
 
-def test_shared_solvers_are_shared_only_for_the_same_settings(small_settings):
+def test_a_solver_restarted_as_other_settings_runs_as_a_new_one_of_them(small_settings):
+    """Other numbers (a sound speed, which changes the initial densities too), another density
+    diffusion and integrator: `restart(settings)` gives the run of a new solver of them."""
+    def settings(**extra):
+        return small_settings(motion={"type": "sinusoid", "amplitude": 0.02, "period": 0.3},
+                              probes=[{"name": "p", "type": "pressure", "x": 0.02, "z": 0.05}], **extra)
+
+    other = settings(physics={"coefsound": 15.0, "alpha": 0.05, "density_diffusion": "fourtakas"},
+                     time={"cfl": 0.15, "integrator": "verlet"}, domain={"excluded_max": 0.05})
+    fresh = run(Solver(other))
+    solver = Solver(settings())
+    run(solver, 40)
+    assert solver.can_restart_as(other)
+    solver.restart(other)
+    assert solver.settings is other and solver.prm.get("c0") == pytest.approx(other.c0, rel=1e-15)
+    assert_identical(run(solver), fresh)
+    for shape in ({"fluid": {"depth": 0.15}}, {"resolution": {"dp": 0.02}}, {"motion": {"type": "none"}},
+                  {"probes": []}):
+        changed = small_settings(**{"motion": {"type": "sinusoid", "amplitude": 0.02, "period": 0.3},
+                                    "probes": [{"name": "p", "type": "pressure", "x": 0.02, "z": 0.05}], **shape})
+        assert not solver.can_restart_as(changed), shape
+        with pytest.raises(ValueError):
+            solver.restart(changed)
+
+
+def test_shared_solvers_are_shared_only_for_the_same_shape(small_settings):
     a = shared_solver(small_settings())
     a.step()
     b = shared_solver(small_settings())
     assert b is a and b.steps == 0  # restarted
     c = shared_solver(small_settings(physics={"alpha": 0.05}))
-    assert c is not a and c.prm.get("alpha") == 0.05
+    assert c is a and c.prm.get("alpha") == 0.05  # a runtime number: the same solver, restarted as the new settings
+    assert shared_solver(small_settings(fluid={"depth": 0.15})) is not a  # other particles
     assert shared_solver(small_settings(), parallel=True) is not a

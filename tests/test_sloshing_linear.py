@@ -41,7 +41,7 @@ def v1_run():
     solver = Solver(s)
     ts, eta = [0.0], [solver.measure()[0]]
     next_t = 0.02
-    while solver.t < T_END and solver.step():
+    while solver.t < T_END and solver.advance(next_t):  # to the first step past next_t
         if solver.t >= next_t:
             ts.append(solver.t)
             eta.append(solver.measure()[0])

@@ -8,15 +8,9 @@ docs/stability.md.
 import numpy as np
 import pytest
 
-from conftest import shared_solver
+from conftest import advance_to, shared_solver
 
 COLUMN = {"depth": 0.2, "x_min": 0.0, "x_max": 0.15}
-
-
-def run_until(solver, t_end):
-    while solver.t < t_end and solver.step():
-        pass
-    return solver
 
 
 @pytest.mark.parametrize("change, t_fail, words", [
@@ -25,7 +19,7 @@ def run_until(solver, t_end):
     ({"time": {"integrator": "verlet", "verlet_steps": 10 ** 9}}, 0.2, ["density outside"]),
 ], ids=["cfl-1.0", "coefsound-3", "verlet-without-euler"])
 def test_a_known_failure_is_flagged_with_its_reason(small_settings, change, t_fail, words):
-    solver = run_until(shared_solver(small_settings(fluid=COLUMN, **change)), t_fail)
+    solver = advance_to(shared_solver(small_settings(fluid=COLUMN, **change)), t_fail)
     assert solver.status == "unstable" and solver.t < t_fail
     for w in words:
         assert w in solver.reason
@@ -37,7 +31,7 @@ def test_a_known_failure_is_flagged_with_its_reason(small_settings, change, t_fa
 
 def test_the_same_column_is_stable_with_the_thesis_settings(small_settings):
     """The negative control: nothing above fails because of the column itself."""
-    solver = run_until(shared_solver(small_settings(fluid=COLUMN)), 0.5)
+    solver = advance_to(shared_solver(small_settings(fluid=COLUMN)), 0.5)
     assert solver.status == "ok" and solver.t >= 0.5
 
 
@@ -45,7 +39,7 @@ def test_density_error_measures_the_compressibility_a_sound_speed_allows(small_s
     """max |rho/rho0 - 1| grows as c0 falls (like 1/coefsound^2) and matches the particles' densities."""
     errors = {}
     for coefsound in (20.0, 6.0):
-        solver = run_until(shared_solver(small_settings(fluid=COLUMN, physics={"coefsound": coefsound})), 0.15)
+        solver = advance_to(shared_solver(small_settings(fluid=COLUMN, physics={"coefsound": coefsound})), 0.15)
         rho = solver.fluid_state()["rho"]
         assert solver.density_error() == pytest.approx(np.abs(rho / 1000.0 - 1).max(), rel=1e-12)
         errors[coefsound] = solver.density_error()

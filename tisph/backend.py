@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import taichi as ti
 
-from . import archs
+from . import archs, fast_compile
 
 _current: tuple[str, str] | None = None
 
@@ -28,6 +28,7 @@ def init(arch: str = "cpu", precision: str = "f64", **taichi_options) -> None:
         return
     if _current is not None:
         ti.reset()
+    fast_compile.install()
     ti.init(arch=getattr(ti, arch), default_fp=getattr(ti, precision), default_ip=ti.i32,
             log_level=ti.WARN, random_seed=0, **taichi_options)
     _current = (arch, precision)

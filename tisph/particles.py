@@ -43,9 +43,12 @@ class Particles:
         self.bound_ref = ti.Vector.field(2, real, max(self.n_boundary, 1))
         self.np_real = np.dtype(to_numpy_type(real))
         self.restores = 0
-        self._load(initial, shift)
+        self.load(initial, shift)
 
-    def _load(self, initial: InitialParticles, shift: float):
+    def load(self, initial: InitialParticles, shift: float):
+        """The state of `initial` (tank frame) with the tank at world x = `shift`: at rest."""
+        if len(initial.x) != self.n or initial.n_boundary != self.n_boundary:
+            raise ValueError("Particles.load: another particle count than these fields hold")
         order = np.argsort(initial.kind == FLUID, kind="stable")  # boundary first
         assert np.all(order == np.arange(self.n)), "scene must list boundary particles first"
         f = self.np_real
@@ -58,6 +61,7 @@ class Particles:
             "kind": initial.kind.astype(np.int32), "pid": np.arange(self.n, dtype=np.int32)})
         if self.n_boundary:
             self.bound_ref.from_numpy(initial.x[: self.n_boundary].astype(f))
+        self.restores += 1  # the neighbour cells no longer match the positions
 
     def bytes_per_particle(self) -> float:
         """Field memory divided by the particle count (what `summary.json` reports)."""

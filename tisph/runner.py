@@ -98,6 +98,8 @@ class _StopSignals:
 class Run:
     """One run directory: a fresh run, or one resumed from its checkpoint."""
 
+    new_solver = Solver  # builds the run's solver (the tests put a shared, restarted one here: conftest.py)
+
     def __init__(self, settings: Settings, out_dir: Path, arch: str = "cpu", precision: str = "f64",
                  progress_stream=sys.stderr, resume_state: tuple | None = None, frames=None):
         """`frames`: an object with `due(t)`, `due_at()`, `capture(solver)`, `start_fresh()`,
@@ -124,7 +126,7 @@ class Run:
             for name in RUN_FILES + (XDMF,):
                 (self.out_dir / name).unlink(missing_ok=True)
         t0 = time.perf_counter()
-        solver = self.solver = Solver(s, arch=self.arch, precision=self.precision)
+        solver = self.solver = self.new_solver(s, arch=self.arch, precision=self.precision)
         setup_s = time.perf_counter() - t0
         t0 = time.perf_counter()
         solver.warm_up()

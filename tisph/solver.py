@@ -18,7 +18,6 @@ from .stepping.integrators import Integrator, Symplectic, Verlet
 from .stepping.rules import cells_hold, cfl_time_step
 from .stepping.stepper import BAD_TIME_STEP, EXCLUDED_PARTICLES, SORT_DUE_MID_STEP, STEPS_PER_LAUNCH, Stepper
 
-
 # On CPU a parallel loop costs ~0.1 ms to dispatch (thread-pool wake-ups, measured on a
 # 2-core VM); below these particle counts one thread is faster: for the force pass and the
 # integrator, and for the memory-bound neighbour sort.
@@ -28,6 +27,13 @@ SERIAL_SORT_BELOW = 60000
 # cells of a sort while no particle has moved more than half of the excess (a particle moves
 # ~0.2% of 2h in a step at dp = 0.008): a sort every ~10 steps instead of two a step.
 CELL_SKIN = 0.02
+# What `restart(settings)` may change: numbers, model switches (a new combination compiles its
+# variants), the integrator, bookkeeping; the rest shapes what a solver builds once.
+RESTART_KEYS = frozenset("""scene.name scene.description physics.rho0 physics.gravity physics.gamma
+    physics.coefsound physics.kernel physics.eos physics.viscosity physics.alpha physics.visco_bound_factor
+    physics.nu physics.turbulence physics.cs physics.ci physics.body_force_x physics.density_diffusion
+    physics.delta time.cfl time.coefdtmin time.integrator time.verlet_steps output.interval
+    output.snapshot_interval output.checkpoint_interval domain.rho_min domain.rho_max domain.excluded_max""".split())
 
 
 class Solver:
@@ -90,11 +96,21 @@ class Solver:
         self.integrator.place_boundary(self.motion.position(0.0), self.motion.velocity(0.0))
         self._initial_state, self._initial_skin = self.save_state(), self.skin
 
-    def restart(self) -> None:
+    def restart(self, settings: Settings | None = None) -> None:
         """Back to what a new solver of the same settings would be: time 0, the initial
-        particles, the settings' models, numbers, integrator and motion (a motion given to
-        the constructor is kept as it is now).  The compiled kernels stay: tests share
-        solvers so (`tests/test_restart.py` checks it gives a new solver's run to the bit)."""
+        particles, the settings' models, numbers, integrator and motion (a motion given to the
+        constructor is kept as it is now).  The kernels stay compiled: tests share solvers so.
+
+        `settings`: start over as a new solver of these (they may differ in RESTART_KEYS only:
+        `can_restart_as`), the initial densities made anew."""
+        if settings is not None:
+            if not self.can_restart_as(settings):
+                raise ValueError("restart(settings): the settings differ in more than RESTART_KEYS")
+            archs.check_models(self.arch, self.precision, settings.values)
+            self.settings, self._initial_values = settings, dict(settings.values)
+            self.initial = build_particles(settings)
+            self.particles.load(self.initial, self.motion.position(0.0))
+            self._initial_state = {**self._initial_state, "particles": self.particles.snapshot()}
         self.settings.values = dict(self._initial_values)
         if not self._motion_given:
             self.motion = motion_from_settings(self.settings)
@@ -111,6 +127,16 @@ class Solver:
         self._euler_next = False
         self.interaction.has_list = False
         self.integrator.place_boundary(self.motion.position(0.0), self.motion.velocity(0.0))
+
+    def can_restart_as(self, settings: Settings) -> bool:
+        """Whether `settings` differ from this solver's only in RESTART_KEYS (or in a t_end over
+        which the tank moves as far: the grid is sized so), with its probes and scene folder."""
+        own = self._initial_values
+        changed = {k for k in own.keys() | settings.values.keys() if own.get(k) != settings.values.get(k)}
+        if self.motion.extent(settings["time.t_end"]) == self.motion.extent(own["time.t_end"]):
+            changed.discard("time.t_end")
+        return (changed <= RESTART_KEYS and settings.probes == self.settings.probes
+                and str(settings.base_dir) == str(self.settings.base_dir))
 
     # -- set-up -------------------------------------------------------------
     def _domain_box(self):

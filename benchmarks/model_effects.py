@@ -1,0 +1,86 @@
+"""Issue 21's model verdicts at dp = 0.008 m: what a turbulence model changes, against what refining changes.
+
+    python benchmarks/model_effects.py collect SCENE MODEL RUN_DIR   # keep a run's probes.csv and summary.json
+    python benchmarks/model_effects.py report                        # the tables of docs/validation.md
+
+Kept runs live in docs/data/models/SCENE/MODEL/ (MODEL: sps, mixing_length; the no-model run
+of each scene is the convergence ladder's dp = 0.008 run, docs/data/convergence/SCENE/dp_0.008).
+For each scene the report gives the RMS difference of each model's run from the no-model run,
+for the wave probe and the wall pressures' 0.05 s running means (p~: without their acoustic
+noise), over 0-3 s and 0-6 s. Beside it stands the yardstick: the same difference between
+the no-model runs at dp = 0.01 and 0.008, what one refinement step changes. A model whose
+effect is below that is not resolved from the discretisation error at this dp.
+"""
+from __future__ import annotations
+
+import json
+import shutil
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from benchmarks.convergence import SMOOTH_ROWS, running_mean  # noqa: E402
+from tisph.analysis.convergence import difference_rms  # noqa: E402
+from tisph.analysis.scoring import read_columns  # noqa: E402
+
+DATA = ROOT / "docs" / "data" / "models"
+LADDER = ROOT / "docs" / "data" / "convergence"
+WINDOWS = ((0.0, 3.0), (0.0, 6.0))
+PROBES = ("eta", "p_wall~", "p_low~")
+LABELS = {"none": "no model (artificial viscosity)", "sps": "SPS (laminar + SPS)",
+          "mixing_length": "mixing length (laminar + mixing length)"}
+
+
+def collect(scene: str, model: str, run: Path) -> None:
+    summary = json.loads((run / "summary.json").read_text())
+    if summary["status"] != "ok":
+        raise SystemExit(f"{run}: status {summary['status']}, not kept")
+    out = DATA / scene / model
+    out.mkdir(parents=True, exist_ok=True)
+    for name in ("probes.csv", "summary.json"):
+        shutil.copy(run / name, out / name)
+    print(f"{out.relative_to(ROOT)}: t_end {summary['t_end']:.3f} s, {summary['wall_s']:.0f} s stepping")
+
+
+def columns(case: Path) -> dict:
+    cols = read_columns(case / "probes.csv")
+    for k in ("p_wall", "p_low"):
+        cols[k + "~"] = running_mean(cols[k], SMOOTH_ROWS)
+    return cols
+
+
+def report_scene(scene: str) -> list[str]:
+    reference = columns(LADDER / scene / "dp_0.008")
+    rows = {"refining dp 0.01 -> 0.008 (the yardstick)": columns(LADDER / scene / "dp_0.01")}
+    for case in sorted((DATA / scene).iterdir()) if (DATA / scene).exists() else []:
+        rows[LABELS.get(case.name, case.name)] = columns(case)
+    head = " | ".join(f"{p} {w[0]:g}-{w[1]:g} s" for p in PROBES for w in WINDOWS)
+    lines = [f"### {scene}: RMS difference from the no-model run at dp = 0.008 m", "",
+             f"| run | {head} |", "| --- |" + " --- |" * (len(PROBES) * len(WINDOWS))]
+    for label, cols in rows.items():
+        cells = []
+        for p in PROBES:
+            unit, scale = ("mm", 1e3) if p == "eta" else ("Pa", 1.0)
+            for w in WINDOWS:
+                e = difference_rms(cols["t"], cols[p], reference["t"], reference[p], w) * scale
+                cells.append("n/a" if e != e else f"{e:.1f} {unit}")
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return lines + [""]
+
+
+def main(argv: list[str]) -> int:
+    if argv[:1] == ["collect"] and len(argv) == 4:
+        collect(argv[1], argv[2], Path(argv[3]))
+    elif argv == ["report"]:
+        for scene in ("sloshing_v1_baffle", "sloshing_v1"):
+            print("\n".join(report_scene(scene)))
+    else:
+        print(__doc__, file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main(sys.argv[1:]))
