@@ -12,6 +12,10 @@ compiled code, is the same as before.
 Likewise Taichi reads each function's source lines (`inspect.getsourcelines`) and re-fills
 every line with `textwrap.fill` each time it compiles the function: about 0.3 s of a small
 solver's warm-up.  Both are pure functions of the function and the line, so they are kept.
+
+Measured (2026-12-17, 2-core VM, offline cache warm; 3 processes of 3 small solvers each,
+interleaved with as many without): a warm-up (build, measure, a step, a fused launch) took
+2.0-2.9 s with this module, 3.0-4.3 s without.
 """
 from __future__ import annotations
 
