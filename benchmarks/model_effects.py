@@ -1,7 +1,7 @@
 """Issue 21's model verdicts at dp = 0.008 m: what a turbulence model changes, against what refining changes.
 
     python benchmarks/model_effects.py collect SCENE MODEL RUN_DIR   # keep a run's probes.csv and summary.json
-    python benchmarks/model_effects.py report                        # the tables of docs/validation.md
+    python benchmarks/model_effects.py report                        # the tables and figures of docs/validation.md
 
 Kept runs live in docs/data/models/SCENE/MODEL/ (MODEL: sps, mixing_length; the no-model run
 of each scene is the convergence ladder's dp = 0.008 run, docs/data/convergence/SCENE/dp_0.008).
@@ -70,12 +70,39 @@ def report_scene(scene: str) -> list[str]:
     return lines + [""]
 
 
+def figure(scene: str) -> Path:
+    """eta and p_low~ of every run of the scene at dp = 0.008 m, and the dp = 0.01 no-model run."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    runs = {"no model, dp 0.01": columns(LADDER / scene / "dp_0.01"),
+            "no model, dp 0.008": columns(LADDER / scene / "dp_0.008")}
+    for case in sorted((DATA / scene).iterdir()) if (DATA / scene).exists() else []:
+        runs[f"{case.name}, dp 0.008"] = columns(case)
+    fig, axes = plt.subplots(2, 1, figsize=(9, 5.2), sharex=True)
+    for ax, (probe, unit, scale) in zip(axes, (("eta", "mm", 1e3), ("p_low~", "kPa", 1e-3))):
+        for label, cols in runs.items():
+            ax.plot(cols["t"], scale * cols[probe], lw=0.9, label=label, ls=":" if "0.01" in label else "-")
+        ax.set_ylabel(f"{probe} ({unit})")
+        ax.grid(alpha=0.3)
+    axes[0].legend(ncol=2, fontsize=8, loc="upper left")
+    axes[-1].set_xlabel("t (s)")
+    fig.suptitle(f"{scene}: turbulence models at dp = 0.008 m (benchmarks/model_effects.py)")
+    fig.tight_layout()
+    out = ROOT / "docs" / "figures" / f"models_{scene}.png"
+    fig.savefig(out, dpi=90)
+    plt.close(fig)
+    return out
+
+
 def main(argv: list[str]) -> int:
     if argv[:1] == ["collect"] and len(argv) == 4:
         collect(argv[1], argv[2], Path(argv[3]))
     elif argv == ["report"]:
-        for scene in ("sloshing_v1_baffle", "sloshing_v1"):
+        for scene in sorted(p.name for p in DATA.iterdir()):  # the scenes with a model run kept
             print("\n".join(report_scene(scene)))
+            print(f"figure: {figure(scene).relative_to(ROOT)}\n")
     else:
         print(__doc__, file=sys.stderr)
         return 2

@@ -55,22 +55,24 @@ _SHARED = {}
 
 def shared_solver(settings, **options):
     """A `Solver(settings, **options)`, built once per session for settings that differ only
-    in the numbers, models and integrator a restart may change (`solver.RESTART_KEYS`), and
-    `restart`ed as a new solver of these settings for every later caller: compiling a
-    solver's kernels costs seconds, its steps here milliseconds.  For tests that need a new
-    solver's state, not its identity (`tests/test_restart.py` checks that a restarted solver
-    runs as a new one of its settings, to the bit); a given `motion` object cannot be shared."""
+    in what a restart may change (`Solver.can_restart_as`: numbers, models, the integrator,
+    t_end), and `restart`ed as a new solver of these settings for every later caller:
+    compiling a solver's kernels costs seconds, its steps here milliseconds.  For tests that
+    need a new solver's state, not its identity (`tests/test_restart.py` checks that a
+    restarted solver runs as a new one of its settings, to the bit): a second call restarts
+    the solver the first returned.  A given `motion` object cannot be shared."""
     from tisph.solver import RESTART_KEYS, Solver
 
     assert "motion" not in options, "a solver with its own motion object is not shared"
-    shape = {k: v for k, v in settings.values.items() if k not in RESTART_KEYS}
+    shape = {k: v for k, v in settings.values.items() if k not in RESTART_KEYS | {"time.t_end"}}
     key = (repr(sorted(shape.items())), repr(settings.probes), str(settings.base_dir),
            tuple(sorted(options.items())))
-    solver = _SHARED.get(key)
-    if solver is None:
-        solver = _SHARED[key] = Solver(settings, **options)
-    else:
-        solver.restart(settings)
+    for solver in _SHARED.setdefault(key, []):
+        if solver.can_restart_as(settings):
+            solver.restart(settings)
+            return solver
+    solver = Solver(settings, **options)
+    _SHARED[key].append(solver)
     return solver
 
 

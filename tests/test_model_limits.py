@@ -27,8 +27,8 @@ def test_linear_and_tait_eos_agree_while_density_varies_little(small_settings):
     """|rho/rho0 - 1| stays below 0.5% here, where Tait's curvature (gamma - 1)/2 (rho/rho0 - 1)
     changes the pressure by under 2%: the wave and the wall pressure must agree to that."""
     tait_solver, tait = series(small_settings(motion=MOTION, probes=PROBES), 0.4)
-    lin_solver, lin = series(small_settings(motion=MOTION, probes=PROBES, physics={"eos": "linear"}), 0.4)
-    rho = tait_solver.fluid_state()["rho"]
+    rho = tait_solver.fluid_state()["rho"]  # before the shared solver is restarted for the next run
+    _, lin = series(small_settings(motion=MOTION, probes=PROBES, physics={"eos": "linear"}), 0.4)
     assert np.abs(rho / 1000.0 - 1).max() < 0.005
     n = min(len(tait), len(lin))
     response = np.abs(tait[:n, 0] - tait[0, 0]).max()

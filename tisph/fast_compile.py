@@ -46,7 +46,8 @@ class _Textwrap:
 
 
 def install() -> bool:
-    """Memoise Taichi 1.7's `get_pos_info`; False (and nothing changed) on another Taichi."""
+    """Keep Taichi 1.7's source excerpts (`get_pos_info`), source lines and re-filled lines;
+    False, and nothing changed, on another Taichi."""
     global _installed
     if _installed:
         return True
