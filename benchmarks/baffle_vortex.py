@@ -12,7 +12,11 @@ gradient corrected) and reports, per run and time:
   is positive (counter-clockwise) or negative, V = m / rho; the strength of the two shed vortices;
 - `omega_peak` (1/s): the 99th percentile of |omega| (a few particles at the tip do not set it);
 - `enstrophy` (m^2/s^2): sum of omega^2 V / 2;
-- `particles`: how many fluid particles the window holds.
+- `particles`: how many fluid particles the window holds;
+- `circulation_net` (m^2/s): sum of omega V, the two vortices' balance;
+- `coarse_omega_peak` (1/s), `coarse_enstrophy` (m^2/s^2): the same from omega averaged over
+  square cells of COARSE = 0.04 m (volume-weighted), the coherent vortices without the
+  particle-scale noise a weakly damped run carries (laminar nu = 1e-6 with SPS, Fig. 4.3).
 
 The thesis' Figs. 4.3-4.5 are about these vortices; docs/validation.md reads the numbers to
 say whether a turbulence model changes them at dp = 0.008 m.
@@ -28,12 +32,14 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from tisph import backend  # noqa: E402
 from tisph.render.quantities import fluid_values  # noqa: E402
 from tisph.render.state import FlowState  # noqa: E402
 from tisph.snapshots import read_snapshots  # noqa: E402
 
 HALF_WIDTH = 0.2  # m either side of the baffle's centre line
 HALF_HEIGHT = 0.15  # m above and below its tip
+COARSE = 0.04  # m: the cells the coherent vorticity is averaged over (5 dp at dp = 0.008)
 
 
 def window_figures(state: FlowState, settings: dict, tank_x: float) -> dict:
@@ -46,7 +52,17 @@ def window_figures(state: FlowState, settings: dict, tank_x: float) -> dict:
     z = state.x[f, 1]
     inside = (np.abs(x - centre) <= HALF_WIDTH) & (np.abs(z - tip) <= HALF_HEIGHT)
     w, volume = omega[inside], state.mass / state.rho[f][inside]
+    # the coherent part: omega averaged (volume-weighted) over square cells of COARSE metres,
+    # which the particle-scale noise of a weakly damped run averages out of
+    cell = np.floor(np.column_stack([x[inside] - centre, z[inside] - tip]) / COARSE).astype(int)
+    _, which = np.unique(cell, axis=0, return_inverse=True)
+    which = which.ravel()
+    cell_volume = np.bincount(which, volume)
+    cell_omega = np.bincount(which, w * volume) / cell_volume
     return {"particles": int(inside.sum()),
+            "circulation_net": float(np.sum(w * volume)),
+            "coarse_omega_peak": float(np.abs(cell_omega).max()) if len(w) else 0.0,
+            "coarse_enstrophy": float(0.5 * np.sum(cell_omega ** 2 * cell_volume)),
             "circulation_pos": float(np.sum(np.where(w > 0, w, 0.0) * volume)),
             "circulation_neg": float(np.sum(np.where(w < 0, w, 0.0) * volume)),
             "omega_peak": float(np.percentile(np.abs(w), 99.0)) if len(w) else 0.0,
@@ -71,12 +87,15 @@ def main(argv=None) -> int:
     ap.add_argument("runs", nargs="+", type=Path)
     ap.add_argument("--out", type=Path, help="write the figures as JSON here")
     args = ap.parse_args(argv)
+    backend.init("cpu", "f64")  # the kernel gradient of the vorticity sum is the solver's ti.func
     results = [run_figures(r) for r in args.runs]
     for r in results:
         print(f"{r['scene']} dp={r['dp']} {r['viscosity']}/{r['turbulence']}  ({r['run']})")
         for row in r["times"]:
             print(f"  t={row['t']:5.2f}  n={row['particles']:5d}  G+={row['circulation_pos']:7.4f}  "
-                  f"G-={row['circulation_neg']:7.4f}  |w|99={row['omega_peak']:6.2f}  E={row['enstrophy']:8.4f}")
+                  f"G-={row['circulation_neg']:7.4f}  G={row['circulation_net']:7.4f}  |w|99={row['omega_peak']:6.2f}  "
+                  f"E={row['enstrophy']:7.4f}  coarse |w|max={row['coarse_omega_peak']:6.2f} "
+                  f"E={row['coarse_enstrophy']:7.4f}")
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(json.dumps(results, indent=1) + "\n")

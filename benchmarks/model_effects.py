@@ -44,6 +44,10 @@ def collect(scene: str, model: str, run: Path) -> None:
     print(f"{out.relative_to(ROOT)}: t_end {summary['t_end']:.3f} s, {summary['wall_s']:.0f} s stepping")
 
 
+def model_runs(scene: str) -> list[Path]:
+    return sorted(p for p in (DATA / scene).glob("*") if (p / "probes.csv").exists())
+
+
 def columns(case: Path) -> dict:
     cols = read_columns(case / "probes.csv")
     for k in ("p_wall", "p_low"):
@@ -54,7 +58,7 @@ def columns(case: Path) -> dict:
 def report_scene(scene: str) -> list[str]:
     reference = columns(LADDER / scene / "dp_0.008")
     rows = {"refining dp 0.01 -> 0.008 (the yardstick)": columns(LADDER / scene / "dp_0.01")}
-    for case in sorted((DATA / scene).iterdir()) if (DATA / scene).exists() else []:
+    for case in model_runs(scene):
         rows[LABELS.get(case.name, case.name)] = columns(case)
     head = " | ".join(f"{p} {w[0]:g}-{w[1]:g} s" for p in PROBES for w in WINDOWS)
     lines = [f"### {scene}: RMS difference from the no-model run at dp = 0.008 m", "",
@@ -78,7 +82,7 @@ def figure(scene: str) -> Path:
 
     runs = {"no model, dp 0.01": columns(LADDER / scene / "dp_0.01"),
             "no model, dp 0.008": columns(LADDER / scene / "dp_0.008")}
-    for case in sorted((DATA / scene).iterdir()) if (DATA / scene).exists() else []:
+    for case in model_runs(scene):
         runs[f"{case.name}, dp 0.008"] = columns(case)
     fig, axes = plt.subplots(2, 1, figsize=(9, 5.2), sharex=True)
     for ax, (probe, unit, scale) in zip(axes, (("eta", "mm", 1e3), ("p_low~", "kPa", 1e-3))):
@@ -100,7 +104,7 @@ def main(argv: list[str]) -> int:
     if argv[:1] == ["collect"] and len(argv) == 4:
         collect(argv[1], argv[2], Path(argv[3]))
     elif argv == ["report"]:
-        for scene in sorted(p.name for p in DATA.iterdir()):  # the scenes with a model run kept
+        for scene in sorted(p.name for p in DATA.glob("*") if p.is_dir()):  # the scenes with a model run kept
             print("\n".join(report_scene(scene)))
             print(f"figure: {figure(scene).relative_to(ROOT)}\n")
     else:
