@@ -134,7 +134,7 @@ def test_force_pass_matches_the_plain_transcription(small_settings, extra, paral
     """Both pair passes (symmetric on CPU, gather on GPUs), each in its one-thread and
     multi-thread compilation, and on CPU the listed pass that follows a traversal."""
     s = small_settings(**SHAKEN, **extra)
-    solver = shared_solver(s, parallel=parallel, symmetric=symmetric)  # restarted as s: only its models differ
+    solver = shared_solver(s, parallel=parallel, symmetric=symmetric)  # the variants differ in models and numbers
     solver.load_state(disordered_state(small_settings))
     solver.measure()  # sort and evaluate at that state
     ps = solver.particles
