@@ -3,7 +3,7 @@
     python benchmarks/model_effects.py collect SCENE MODEL RUN_DIR   # keep a run's probes.csv and summary.json
     python benchmarks/model_effects.py report                        # the tables and figures of docs/validation.md
 
-Kept runs live in docs/data/models/SCENE/MODEL/ (MODEL: sps, mixing_length; the no-model run
+Kept runs live in docs/data/models/SCENE/MODEL/ (MODEL: laminar, sps, mixing_length; the no-model run
 of each scene is the convergence ladder's dp = 0.008 run, docs/data/convergence/SCENE/dp_0.008).
 For each scene the report gives the RMS difference of each model's run from the no-model run,
 for the wave probe and the wall pressures' 0.05 s running means (p~: without their acoustic
@@ -29,8 +29,8 @@ DATA = ROOT / "docs" / "data" / "models"
 LADDER = ROOT / "docs" / "data" / "convergence"
 WINDOWS = ((0.0, 3.0), (0.0, 6.0))
 PROBES = ("eta", "p_wall~", "p_low~")
-LABELS = {"none": "no model (artificial viscosity)", "sps": "SPS (laminar + SPS)",
-          "mixing_length": "mixing length (laminar + mixing length)"}
+LABELS = {"none": "no model (artificial viscosity)", "laminar": "laminar viscosity alone (nu = 1e-6)",
+          "sps": "SPS (laminar + SPS)", "mixing_length": "mixing length (laminar + mixing length)"}
 
 
 def collect(scene: str, model: str, run: Path) -> None:
