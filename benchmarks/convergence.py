@@ -32,11 +32,15 @@ def collect(sweep: Path, scene: str) -> None:
         if summary["status"] != "ok":
             print(f"{case.name}: {summary['status']}, left out", file=sys.stderr)
             continue
-        out = DATA / scene / f"dp_{summary['dp']:g}"
-        out.mkdir(parents=True, exist_ok=True)
-        for name in ("probes.csv", "summary.json"):
-            shutil.copy(case / name, out / name)
-        print(f"{out.relative_to(ROOT)}: t_end {summary['t_end']:.3f} s, {summary['wall_s']:.0f} s stepping")
+        keep(case, DATA / scene / f"dp_{summary['dp']:g}", summary)
+
+
+def keep(run: Path, out: Path, summary: dict) -> None:
+    """Copy a finished run's probes.csv and summary.json into `out` (docs/data/...)."""
+    out.mkdir(parents=True, exist_ok=True)
+    for name in ("probes.csv", "summary.json"):
+        shutil.copy(run / name, out / name)
+    print(f"{out.relative_to(ROOT)}: t_end {summary['t_end']:.3f} s, {summary['wall_s']:.0f} s stepping")
 
 
 def load(scene: str) -> dict:

@@ -5,8 +5,8 @@
 
 Kept runs live in docs/data/models/SCENE/MODEL/ (MODEL: laminar, sps, mixing_length; the no-model run
 of each scene is the convergence ladder's dp = 0.008 run, docs/data/convergence/SCENE/dp_0.008).
-For each scene the report gives the RMS difference of each model's run from the no-model run,
-for the wave probe and the wall pressures' 0.05 s running means (p~: without their acoustic
+For each scene the report gives the RMS difference of each model's run from the no-model run
+(and from the laminar-viscosity run without a model, where one is kept), for the wave probe and the wall pressures' 0.05 s running means (p~: without their acoustic
 noise), over 0-3 s and 0-6 s. Beside it stands the yardstick: the same difference between
 the no-model runs at dp = 0.01 and 0.008, what one refinement step changes. A model whose
 effect is below that is not resolved from the discretisation error at this dp.
@@ -14,14 +14,13 @@ effect is below that is not resolved from the discretisation error at this dp.
 from __future__ import annotations
 
 import json
-import shutil
 import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from benchmarks.convergence import SMOOTH_ROWS, running_mean  # noqa: E402
+from benchmarks.convergence import SMOOTH_ROWS, keep, running_mean  # noqa: E402
 from tisph.analysis.convergence import difference_rms  # noqa: E402
 from tisph.analysis.scoring import read_columns  # noqa: E402
 
@@ -37,11 +36,7 @@ def collect(scene: str, model: str, run: Path) -> None:
     summary = json.loads((run / "summary.json").read_text())
     if summary["status"] != "ok":
         raise SystemExit(f"{run}: status {summary['status']}, not kept")
-    out = DATA / scene / model
-    out.mkdir(parents=True, exist_ok=True)
-    for name in ("probes.csv", "summary.json"):
-        shutil.copy(run / name, out / name)
-    print(f"{out.relative_to(ROOT)}: t_end {summary['t_end']:.3f} s, {summary['wall_s']:.0f} s stepping")
+    keep(run, DATA / scene / model, summary)
 
 
 def model_runs(scene: str) -> list[Path]:
@@ -57,13 +52,16 @@ def columns(case: Path) -> dict:
 
 def report_scene(scene: str) -> list[str]:
     reference = columns(LADDER / scene / "dp_0.008")
-    rows = {"refining dp 0.01 -> 0.008 (the yardstick)": columns(LADDER / scene / "dp_0.01")}
-    for case in model_runs(scene):
-        rows[LABELS.get(case.name, case.name)] = columns(case)
+    models = {case.name: columns(case) for case in model_runs(scene)}
+    rows = [("refining dp 0.01 -> 0.008, no model (the yardstick)", columns(LADDER / scene / "dp_0.01"), reference)]
+    rows += [(f"{LABELS.get(name, name)} against no model", cols, reference) for name, cols in models.items()]
+    if "laminar" in models:  # the thesis' pairings change the viscosity too: what the model adds to it
+        rows += [(f"{LABELS.get(name, name)} against laminar viscosity alone", cols, models["laminar"])
+                 for name, cols in models.items() if name != "laminar"]
     head = " | ".join(f"{p} {w[0]:g}-{w[1]:g} s" for p in PROBES for w in WINDOWS)
-    lines = [f"### {scene}: RMS difference from the no-model run at dp = 0.008 m", "",
+    lines = [f"### {scene}: RMS differences at dp = 0.008 m", "",
              f"| run | {head} |", "| --- |" + " --- |" * (len(PROBES) * len(WINDOWS))]
-    for label, cols in rows.items():
+    for label, cols, reference in rows:
         cells = []
         for p in PROBES:
             unit, scale = ("mm", 1e3) if p == "eta" else ("Pa", 1.0)
