@@ -150,17 +150,29 @@ def test_advance_keeps_the_laminar_and_floor_limits_of_the_time_step(shaken):
             assert s["book"][4] > 30 and s["dt"] == pytest.approx(s["dt_min"], rel=1e-12)
 
 
-@pytest.mark.parametrize("case", ["gather-pass", "verlet", "sps", "motion-file"])
+@pytest.mark.parametrize("model", ["sps", "mixing_length"])
+def test_advance_gives_the_run_of_step_by_step_with_a_turbulence_model(shaken, launches, model):
+    """A turbulence model adds a stress stage before each force stage of the launch: the same
+    run as `step`'s, whose listed pass has the same stress loop.  C_s = 0.6 (five times the
+    default) makes the stress large enough that a stale or missing one would show."""
+    runs = both_runs(shaken(physics={"viscosity": "laminar", "nu": 1e-4, "turbulence": model, "cs": 0.6}),
+                     STEPS, parallel=True)
+    assert_same_run(*runs)
+    assert sum(n for _, n in launches) > 0.8 * STEPS and len(launches) < STEPS / 3
+    without = both_runs(shaken(physics={"viscosity": "laminar", "nu": 1e-4}), STEPS, parallel=True)[1]
+    moved = np.abs(runs[1]["fluid"]["x"] - without["fluid"]["x"]).max()
+    assert moved > 1e-6  # m: the model changes the run by far more than the 1e-12 compared to
+
+
+@pytest.mark.parametrize("case", ["gather-pass", "verlet", "motion-file"])
 def test_what_the_launch_does_not_cover_is_stepped_one_by_one(shaken, launches, tmp_path, case):
-    """The gather pass (the GPUs' path), Verlet, a turbulence model and a tabulated motion are
-    left to `step`: `advance` then takes exactly its steps, and never launches the stepper."""
+    """The gather pass (the GPUs' path), Verlet and a tabulated motion are left to `step`:
+    `advance` then takes exactly its steps, and never launches the stepper."""
     options, extra = {}, {}
     if case == "gather-pass":
         options = {"symmetric": False}
     elif case == "verlet":
         extra = {"time": {"integrator": "verlet"}}
-    elif case == "sps":
-        extra = {"physics": {"turbulence": "sps"}}
     else:
         table = tmp_path / "motion.csv"
         t = np.linspace(0.0, 1.0, 101)

@@ -288,13 +288,12 @@ class Solver:
     def advance(self, t_stop: float = math.inf, max_steps: int = STEPS_PER_LAUNCH) -> bool:
         """Steps until t >= t_stop or `max_steps` steps are taken, at least one; False once the
         run is unstable.  The steps between two sorts run in one launch (`Stepper`) on CPU,
-        with the neighbour list, Symplectic, no turbulence model and a motion with a
-        `launch_form` (a sinusoid, the live window's, or none); otherwise, and for the step of
-        a sort, this is `step()`."""
+        with the neighbour list, Symplectic and a motion with a `launch_form` (a sinusoid, the
+        live window's, or none); otherwise, and for the step of a sort, this is `step()`."""
         if self.status != "ok":
             return False
         if (self._forces_fresh or self.motion.launch_form(self.t) is None
-                or not isinstance(self.integrator, Symplectic) or self.models.turbulent
+                or not isinstance(self.integrator, Symplectic)
                 or not self.interaction.has_list or not self._cells_hold(self.motion.position(self.t))):
             return self.step()
         if self._stepper is None:

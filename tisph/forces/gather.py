@@ -84,7 +84,7 @@ class GatherPass:
                 r2 = r.dot(r)
                 if r2 < support2:
                     f = kernels.grad_factor_q(models.kernel, ti.sqrt(r2) * inv_h, a_h2)
-                    grad += (m * self.ps.inv_rho[b] * f) * (v[b] - va).outer_product(r)
+                    grad += turbulence.gradient_term(m * self.ps.inv_rho[b] * f, v[b] - va, r)
         return turbulence.stress(models.turbulence, grad, prm.cs[None], prm.ci[None], prm.sps_delta[None], h)
 
     @ti.func

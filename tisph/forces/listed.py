@@ -2,6 +2,7 @@
 symmetric traversal listed, in a loop LLVM vectorizes (see `Interaction`'s docstring)."""
 import taichi as ti
 
+from ..models import kernels, turbulence
 from ..particles import EXCLUDED
 from ..scene import FLUID
 from .params import C
@@ -24,18 +25,62 @@ class ListedPass:
 
     @ti.kernel
     def _evaluate_listed(self, models: ti.template()):
-        """The fused pass over the listed pairs, each particle gathering its own sums."""
+        """The fused pass over the listed pairs, each particle gathering its own sums; with a
+        turbulence model, after a first pass that gives every particle its stress."""
         self.clear_reductions()
-        self.next_chunk[None] = 0
         if ti.static(models.turbulent):
-            self._prepare_and_stress(models)
+            self._over_chunks(models, True)
+        self._over_chunks(models, False)
+
+    @ti.func
+    def _over_chunks(self, models: ti.template(), stress: ti.template()):
+        """Every particle's listed sums (or its stress), the chunks taken from the queue by the
+        worker slots: one parallel loop."""
+        self.next_chunk[None] = 0
         ti.loop_config(serialize=self.serial)
         for _ in range(self.worker_slots):
             consts = self.pair_constants(models)
             begin, end = self._take_chunk()
             while begin < end:
-                self.listed_chunk(models, consts, begin, end)
+                if ti.static(stress):
+                    self.listed_stress_chunk(models, consts, begin, end)
+                else:
+                    self.listed_chunk(models, consts, begin, end)
                 begin, end = self._take_chunk()
+
+    @ti.func
+    def listed_stress_chunk(self, models: ti.template(), consts, begin, end):
+        """The turbulence stress T (`models.turbulence`) of particles begin, ..., end - 1 from
+        their velocity gradient over the listed partners, fluid and wall (0 but for active fluid).
+        It reads only positions, velocities and densities, so it may run while no other stage
+        writes them; the force pass then reads every particle's T."""
+        ps, prm = self.ps, self.prm
+        for a in range(begin, end):
+            tau = ti.Vector([0.0, 0.0, 0.0])
+            if ps.cell[a] != self.grid.out and ps.state.kind[a] == FLUID:
+                xa, va = ps.state.x[a], ps.state.v[a]
+                grad = self._listed_gradient(models, consts, a, xa, va, 0, 1, self.neighbour_count[a])
+                grad += self._listed_gradient(models, consts, a, xa, va, self.max_neighbours - 1, -1,
+                                              self.wall_neighbour_count[a])
+                tau = turbulence.stress(models.turbulence, grad, prm.cs[None], prm.ci[None], prm.sps_delta[None],
+                                        consts[C.H])
+            self.tau[a] = tau
+
+    @ti.func
+    def _listed_gradient(self, models: ti.template(), consts, a, xa, va, first, step, count):
+        """a's velocity gradient over its listed partners in slots first, first + step, ...
+        (`count` of them), branch-free as `_listed_run`: the padding (r = 0) and partners
+        outside the support are weighted by 0."""
+        ps = self.ps
+        grad = ti.Matrix.zero(self.real, 2, 2)
+        for n in range(count):
+            b = a + ti.cast(self.neighbours[a, first + step * n], ti.i32)
+            r = xa - ps.state.x[b]
+            r2 = r.dot(r)
+            inside = ti.select(r2 < consts[C.SUPPORT2] and r2 > 0.0, 1.0, 0.0)
+            f = kernels.grad_factor_q(models.kernel, ti.sqrt(r2) * consts[C.INV_H], consts[C.A_H2])
+            grad += turbulence.gradient_term(inside * consts[C.M] / ps.state.rho[b] * f, ps.state.v[b] - va, r)
+        return grad
 
     @ti.func
     def listed_chunk(self, models: ti.template(), consts, begin, end):

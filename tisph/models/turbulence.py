@@ -40,6 +40,13 @@ def sps_delta(dp: float) -> float:
 
 
 @ti.func
+def gradient_term(weight, dv_ba, r):
+    """The pair's share (m_b / rho_b) (v_b - v_a) (x) grad W_ab of grad v_a, given
+    weight = (m_b / rho_b) F with grad W_ab = F r."""
+    return weight * dv_ba.outer_product(r)
+
+
+@ti.func
 def stress(model: ti.template(), grad, cs, ci, delta, h):
     """T = tau / rho as (xx, xz, zz) from the velocity gradient grad[i, j] = d v_i / d x_j."""
     s_xx, s_zz = grad[0, 0], grad[1, 1]

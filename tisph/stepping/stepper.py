@@ -12,6 +12,10 @@ stay awake and go from stage to stage:
     stage 4k + 2: the forces at level n + 1/2
     stage 4k + 3: the corrector              (`Symplectic.correct`)
 
+With a turbulence model each force stage follows a stage of its own that gives every
+particle its stress from the velocity gradient (`Interaction.listed_stress_chunk`):
+six stages a step.
+
 A stage's particles are taken from a queue in chunks.  The worker that finishes a stage's
 last chunk does what Python does between the kernels of `Solver.step` (the time step, the
 tank's position, the drift bound on the cells, the exclusions) and then releases the next
@@ -36,6 +40,8 @@ STEPS_PER_LAUNCH = 64  # at most; a launch also ends at a sort, about every 10 s
 PARTICLE_STEPS_PER_LAUNCH = 4_000_000
 # why a launch halted
 REACHED, SORT_DUE, SORT_DUE_MID_STEP, BAD_TIME_STEP, EXCLUDED_PARTICLES = range(5)
+STRESS = -1  # the kind of a turbulence model's stress stage (the others are 0-3, as above)
+MAX_STAGES = 6  # a step's stages with a turbulence model, 4 without
 
 
 @ti.data_oriented
@@ -50,8 +56,8 @@ class Stepper:
         self.worker_slots = interaction.worker_slots
         self.stage = ti.field(ti.i32, ())
         self.halted = ti.field(ti.i32, ())  # 1 + the reason, once the launch halts
-        self.taken = ti.field(ti.i32, 4 * STEPS_PER_LAUNCH)  # each stage's queue of chunks,
-        self.done = ti.field(ti.i32, 4 * STEPS_PER_LAUNCH)  # and how many of them are done
+        self.taken = ti.field(ti.i32, MAX_STAGES * STEPS_PER_LAUNCH)  # each stage's queue of chunks,
+        self.done = ti.field(ti.i32, MAX_STAGES * STEPS_PER_LAUNCH)  # and how many of them are done
         self.steps = ti.field(ti.i32, ())  # steps this launch completed
         self.floor_steps = ti.field(ti.i32, ())  # of them, steps at the time-step floor
         # the clock and the cells' drift bound in f64 whatever the precision, as in Python
@@ -89,6 +95,18 @@ class Stepper:
         return s, v
 
     @ti.func
+    def _kind(self, models: ti.template(), phase):
+        """The kind of stage `phase` of a step: 0-3 as in the module docstring, or STRESS.  With
+        a turbulence model the step is stress, forces at n, predictor, stress, forces at n + 1/2,
+        corrector."""
+        kind = phase
+        if ti.static(models.turbulent):
+            kind = STRESS
+            if phase % 3 != 0:
+                kind = phase - 1 - phase // 3
+        return kind
+
+    @ti.func
     def _halt(self, reason):
         self.halted[None] = reason + 1
 
@@ -98,9 +116,10 @@ class Stepper:
              omega: ti.f64, phase: ti.f64):
         self.stage[None], self.halted[None], self.steps[None], self.floor_steps[None] = 0, 0, 0, 0
         ti.loop_config(serialize=True)
-        for k in range(4 * STEPS_PER_LAUNCH):
+        for k in range(MAX_STAGES * STEPS_PER_LAUNCH):
             self.taken[k], self.done[k] = 0, 0
         self.interaction.clear_reductions()
+        per_step = ti.static(MAX_STAGES if models.turbulent else 4)
         ti.loop_config(serialize=self.serial)
         for _ in range(self.worker_slots):
             consts = self.interaction.pair_constants(models)
@@ -108,12 +127,14 @@ class Stepper:
             stage = ti.atomic_add(self.stage[None], 0)  # atomic reads: never hoisted out of the waits
             while ti.atomic_add(self.halted[None], 0) == 0:
                 chunk = ti.atomic_add(self.taken[stage], 1)
+                kind = self._kind(models, stage % per_step)
                 while chunk < self.chunks:
                     begin = chunk * CHUNK
-                    self._stage_chunk(models, consts, rho0, stage % 4, begin, ti.min(begin + CHUNK, self.ps.n))
+                    self._stage_chunk(models, consts, rho0, kind, begin, ti.min(begin + CHUNK, self.ps.n))
                     if ti.atomic_add(self.done[stage], 1) == self.chunks - 1:  # the stage's last chunk
-                        self._between_stages(stage % 4, max_steps, t_stop, cfl, dt_min, dt_viscous, skin,
-                                             sorted_at, moving, amplitude, omega, phase)
+                        if kind != STRESS:
+                            self._between_stages(kind, max_steps, t_stop, cfl, dt_min, dt_viscous, skin,
+                                                 sorted_at, moving, amplitude, omega, phase)
                         ti.atomic_add(self.stage[None], 1)  # after the stores above: releases the next stage
                     chunk = ti.atomic_add(self.taken[stage], 1)
                 while ti.atomic_add(self.stage[None], 0) == stage:
@@ -123,7 +144,10 @@ class Stepper:
     @ti.func
     def _stage_chunk(self, models: ti.template(), consts, rho0, kind, begin, end):
         ig = self.integrator
-        if kind == 0 or kind == 2:
+        if kind == STRESS:
+            if ti.static(models.turbulent):
+                self.interaction.listed_stress_chunk(models, consts, begin, end)
+        elif kind == 0 or kind == 2:
             self.interaction.listed_chunk(models, consts, begin, end)
         else:  # the stage's numbers rounded to the working precision, as kernel arguments are
             real = self.interaction.real
