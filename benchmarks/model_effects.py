@@ -3,8 +3,9 @@
     python benchmarks/model_effects.py collect SCENE MODEL RUN_DIR   # keep a run's probes.csv and summary.json
     python benchmarks/model_effects.py report                        # the tables and figures of docs/validation.md
 
-Kept runs live in docs/data/models/SCENE/MODEL/ (MODEL: laminar, sps, mixing_length; the no-model run
-of each scene is the convergence ladder's dp = 0.008 run, docs/data/convergence/SCENE/dp_0.008).
+Kept runs live in docs/data/models/SCENE/MODEL/ (MODEL: none, laminar, sps, mixing_length; the no-model run
+of a scene on the convergence ladder is the ladder's dp = 0.008 run, docs/data/convergence/SCENE/dp_0.008,
+and MODEL none is kept only for the scenes that have none there).
 For each scene the report gives the RMS difference of each model's run from the no-model run
 (and from the laminar-viscosity run without a model, where one is kept), for the wave probe and the wall pressures' 0.05 s running means (p~: without their acoustic
 noise), over 0-3 s and 0-6 s. Beside it stands the yardstick: the same difference between
@@ -40,7 +41,14 @@ def collect(scene: str, model: str, run: Path) -> None:
 
 
 def model_runs(scene: str) -> list[Path]:
-    return sorted(p for p in (DATA / scene).glob("*") if (p / "probes.csv").exists())
+    """The scene's kept runs with a model (laminar viscosity counts), not the no-model one."""
+    return sorted(p for p in (DATA / scene).glob("*") if (p / "probes.csv").exists() and p.name != "none")
+
+
+def no_model_run(scene: str) -> Path:
+    """The scene's no-model run at dp = 0.008: the ladder's where the scene has one."""
+    ladder = LADDER / scene / "dp_0.008"
+    return ladder if ladder.exists() else DATA / scene / "none"
 
 
 def columns(case: Path) -> dict:
@@ -51,9 +59,12 @@ def columns(case: Path) -> dict:
 
 
 def report_scene(scene: str) -> list[str]:
-    reference = columns(LADDER / scene / "dp_0.008")
+    reference = columns(no_model_run(scene))
     models = {case.name: columns(case) for case in model_runs(scene)}
-    rows = [("refining dp 0.01 -> 0.008, no model (the yardstick)", columns(LADDER / scene / "dp_0.01"), reference)]
+    rows = []
+    if (LADDER / scene / "dp_0.01").exists():
+        rows.append(("refining dp 0.01 -> 0.008, no model (the yardstick)", columns(LADDER / scene / "dp_0.01"),
+                     reference))
     rows += [(f"{LABELS.get(name, name)} against no model", cols, reference) for name, cols in models.items()]
     if "laminar" in models:  # the thesis' pairings change the viscosity too: what the model adds to it
         rows += [(f"{LABELS.get(name, name)} against laminar viscosity alone", cols, models["laminar"])
@@ -78,8 +89,8 @@ def figure(scene: str) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    runs = {"no model, dp 0.01": columns(LADDER / scene / "dp_0.01"),
-            "no model, dp 0.008": columns(LADDER / scene / "dp_0.008")}
+    runs = {"no model, dp 0.01": columns(LADDER / scene / "dp_0.01")} if (LADDER / scene / "dp_0.01").exists() else {}
+    runs["no model, dp 0.008"] = columns(no_model_run(scene))
     for case in model_runs(scene):
         runs[f"{case.name}, dp 0.008"] = columns(case)
     fig, axes = plt.subplots(2, 1, figsize=(9, 5.2), sharex=True)
@@ -102,7 +113,9 @@ def main(argv: list[str]) -> int:
     if argv[:1] == ["collect"] and len(argv) == 4:
         collect(argv[1], argv[2], Path(argv[3]))
     elif argv == ["report"]:
-        for scene in sorted(p.name for p in DATA.glob("*") if p.is_dir()):  # the scenes with a model run kept
+        for scene in sorted(p.name for p in DATA.glob("*") if p.is_dir()):  # the scenes with a run kept
+            if not model_runs(scene):
+                continue  # a no-model run only (for the thesis' figures): nothing to compare
             print("\n".join(report_scene(scene)))
             print(f"figure: {figure(scene).relative_to(ROOT)}\n")
     else:

@@ -134,9 +134,10 @@ def bench_ms(bench: dict, run: "Run") -> float | None:
 
 
 def pick(runs: list[Run], scene: str, dp: float, turbulence: str = "none", precision: str = "f64") -> Run | None:
-    """The matching run that simulated longest (None where there is none)."""
+    """The matching run that simulated longest (None where there is none).  "none" is the
+    thesis' no-model run, on artificial viscosity: a laminar run without a model is not it."""
     mine = [r for r in runs if r.scene == scene and math.isclose(r.dp, dp) and r.turbulence == turbulence
-            and r.precision == precision]
+            and r.precision == precision and (turbulence != "none" or r.viscosity == "artificial")]
     return max(mine, key=lambda r: r.summary["t_end"]) if mine else None
 
 
@@ -456,6 +457,31 @@ def bench_table(bench: dict) -> str:
     return "\n".join(out) + "\n"
 
 
+def scene_table(runs: list[Run], dp: float, after: float = 2.0, width: float = 0.05) -> str:
+    """What the text of docs/validation.md quotes from each scene's no-model and SPS runs at dp:
+    the largest crest at the probe, eta's RMS and p_wall's swing (the standard deviation of its
+    running mean) once the response has built up (t > after), and p_wall's acoustic noise (the
+    standard deviation of the raw rows about that running mean)."""
+    out = [f"\n**The four tanks at dp = {dp:g} m** (t > {after:g} s for RMS and swing; p_wall~: "
+           f"{width * 1000:.0f} ms running mean)\n",
+           "| scene | model | largest crest (mm, at s) | eta RMS (mm) | p_wall~ std (Pa) | p_wall noise std (Pa) | "
+           "simulated (s) |", "| --- | --- | --- | --- | --- | --- | --- |"]
+    for scene in SCENES:
+        for turb in ("none", "sps", "mixing_length"):
+            r = pick(runs, scene, dp, turb)
+            if r is None:
+                continue
+            t, eta = r.series("eta")
+            tp, p = r.series("p_wall")
+            late, late_p = t > after, tp > after
+            mean = smooth(tp, p, width)
+            crest = int(np.argmax(eta))
+            out.append(f"| {TITLE[scene]} | {MODEL_WORDS[turb]} | {eta[crest] * 1000:.0f} ({t[crest]:.2f}) | "
+                       f"{np.sqrt(np.mean(eta[late] ** 2)) * 1000:.0f} | {np.std(mean[late_p]):.0f} | "
+                       f"{np.std((p - mean)[late_p]):.0f} | {r.summary['t_end']:.2f} |")
+    return "\n".join(out) + "\n"
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("dirs", nargs="+", type=Path, help="sweep or run directories (searched for summary.json)")
@@ -468,6 +494,7 @@ def main(argv=None) -> int:
     p.add_argument("--bench", type=Path, nargs="*", default=[],
                    help="directories of `tisph bench --json` files (variation 1): the cost of each setting")
     p.add_argument("--early", default="0,3", help="the early window T0,T1 of the model tables (default 0,3)")
+    p.add_argument("--pressure-dp", type=float, help="the resolution of p_wall.png (default: COARSE)")
     a = p.parse_args(argv)
     runs = find_runs(a.dirs)
     bench = read_bench(a.bench)
@@ -480,13 +507,14 @@ def main(argv=None) -> int:
     made = [eta_figure(runs, "v1", dps, a.out / "eta_v1.png"),
             eta_figure(runs, "v2", dps, a.out / "eta_v2.png"),
             eta_linear_figure(runs, dps, a.out / "eta_linear_v1.png"),
-            pressure_figure(runs, dps[0], a.out / "p_wall.png"),
+            pressure_figure(runs, a.pressure_dp or dps[0], a.out / "p_wall.png"),
             precision_figure(runs, "sloshing_v1", dps[0], a.out / "f32_f64.png"),
-            speed_accuracy(runs, bench, a.out / "speed_accuracy_v1.png")]
+            speed_accuracy(runs, bench, a.out / "speed_accuracy_v1.png") if bench else None]
     for m in made:
         if m:
             print(f"wrote {m}", file=sys.stderr)
-    text = tables(runs, dps, find_runs(a.roundoff), scoring.parse_window(a.early)) + bench_table(bench)
+    text = (tables(runs, dps, find_runs(a.roundoff), scoring.parse_window(a.early)) + scene_table(runs, dps[-1])
+            + bench_table(bench))
     if a.tables:
         a.tables.write_text(text)
     print(text)
