@@ -337,7 +337,9 @@ def fmt_s(x: float) -> str:
     return f"{x:,.0f}" if x >= 100 else f"{x:.1f}"
 
 
-def tables(runs: list[Run], dps: list[float], roundoff: list[Run], early: tuple[float, float]) -> str:
+def tables(runs: list[Run], dps: list[float], roundoff: list[Run], early: tuple[float, float],
+           model_dp: float | None = None) -> str:
+    """The markdown tables; the turbulence models are compared at `model_dp` (default: the coarse dp)."""
     out = []
     w = out.append
     for var, title in (("v1", "variation 1 (H = 0.6 m, T = 1.3 s)"), ("v2", "variation 2 (H = 0.5 m, T = 1.875 s)")):
@@ -359,12 +361,13 @@ def tables(runs: list[Run], dps: list[float], roundoff: list[Run], early: tuple[
                   f"{s['particle_steps_per_s'] / 1e6:.2f} | {s['status']} |")
 
     coarse, fine = max(dps), min(dps)
-    w(f"\n**SPS against mixing length** (dp = {coarse:g}, both with laminar viscosity; whole run)\n")
+    mdp = model_dp or coarse
+    w(f"\n**SPS against mixing length** (dp = {mdp:g}, both with laminar viscosity; whole run)\n")
     w("| scene | KS (eta) | RMS eta difference (mm) | KS (p_wall) | wall SPS (s) | wall mixing length (s) | "
       "mixing length / SPS wall | steps SPS / ML |")
     w("| --- | --- | --- | --- | --- | --- | --- | --- |")
     for scene in SCENES:
-        a, b = pick(runs, scene, coarse, "sps"), pick(runs, scene, coarse, "mixing_length")
+        a, b = pick(runs, scene, mdp, "sps"), pick(runs, scene, mdp, "mixing_length")
         if a is None or b is None:
             continue
         se, sp = compare(b, a, "eta"), compare(b, a, "p_wall")
@@ -390,15 +393,16 @@ def tables(runs: list[Run], dps: list[float], roundoff: list[Run], early: tuple[
 
     for window in (early, None):
         span = "whole run" if window is None else f"t in [{window[0]:g}, {window[1]:g}] s"
-        w(f"\n**eta, {span}**: each model at dp = {coarse:g} against the finest run (no model, dp = {fine:g}; "
-          f"for no model this is the resolution difference), the models against each other at dp = {coarse:g}, "
+        w(f"\n**eta, {span}**: each model at dp = {mdp:g} against the finest run (no model, dp = {fine:g}; "
+          f"for no model at dp = {coarse:g} this is the resolution difference), the models against each other "
+          f"and against no model at dp = {mdp:g}, "
           f"and the round-off floor (the same settings, pair forces summed in another order). RMS in mm / KS.\n")
         w("| scene | no model - finest | SPS - finest | mixing length - finest | SPS - no model | "
           "mixing length - no model | SPS - mixing length | round-off |")
         w("| --- | --- | --- | --- | --- | --- | --- | --- |")
         for scene in SCENES:
-            n0, n1 = pick(runs, scene, coarse), pick(runs, scene, fine)
-            sp, ml = pick(runs, scene, coarse, "sps"), pick(runs, scene, coarse, "mixing_length")
+            n0, n1, nm = pick(runs, scene, coarse), pick(runs, scene, fine), pick(runs, scene, mdp)
+            sp, ml = pick(runs, scene, mdp, "sps"), pick(runs, scene, mdp, "mixing_length")
             if n0 is None or n1 is None:
                 continue
 
@@ -410,8 +414,8 @@ def tables(runs: list[Run], dps: list[float], roundoff: list[Run], early: tuple[
 
             twins = [(r, pick(roundoff, r.scene, r.dp, r.turbulence)) for r in (n0, n1, sp, ml) if r is not None]
             twins = [f"{cell(t, r)} ({MODEL_WORDS[r.turbulence]})" for r, t in twins if t is not None]
-            w(f"| {TITLE[scene]} | {cell(n0, n1)} | {cell(sp, n1)} | {cell(ml, n1)} | {cell(sp, n0)} | "
-              f"{cell(ml, n0)} | {cell(sp, ml)} | {'; '.join(twins) or '-'} |")
+            w(f"| {TITLE[scene]} | {cell(n0, n1)} | {cell(sp, n1)} | {cell(ml, n1)} | {cell(sp, nm)} | "
+              f"{cell(ml, nm)} | {cell(sp, ml)} | {'; '.join(twins) or '-'} |")
 
     base = [r for r in (pick(runs, "sloshing_v1", dp, turb) for turb in ("none", "sps", "mixing_length")
                         for dp in dps) if r is not None]
@@ -457,6 +461,9 @@ def bench_table(bench: dict) -> str:
     return "\n".join(out) + "\n"
 
 
+START_TRANSIENT = 0.3  # s: the start's acoustic transient (the columns settle from a lattice)
+
+
 def scene_table(runs: list[Run], dp: float, after: float = 2.0, width: float = 0.05) -> str:
     """What the text of docs/validation.md quotes from each scene's no-model and SPS runs at dp:
     the largest crest at the probe, eta's RMS and p_wall's swing (the standard deviation of its
@@ -479,6 +486,19 @@ def scene_table(runs: list[Run], dp: float, after: float = 2.0, width: float = 0
             out.append(f"| {TITLE[scene]} | {MODEL_WORDS[turb]} | {eta[crest] * 1000:.0f} ({t[crest]:.2f}) | "
                        f"{np.sqrt(np.mean(eta[late] ** 2)) * 1000:.0f} | {np.std(mean[late_p]):.0f} | "
                        f"{np.std((p - mean)[late_p]):.0f} | {r.summary['t_end']:.2f} |")
+    out += ["", f"| variation | first t > {START_TRANSIENT:g} s where p_wall~ with and without the baffle differ by "
+            "> 100 Pa (s) | "
+            "p_wall~ std, baffle / no baffle |", "| --- | --- | --- |"]
+    for var in ("v1", "v2"):
+        plain, baffle = pick(runs, f"sloshing_{var}", dp), pick(runs, f"sloshing_{var}_baffle", dp)
+        if plain is None or baffle is None:
+            continue
+        (t0, p0), (t1, p1) = plain.series("p_wall"), baffle.series("p_wall")
+        m0, m1 = smooth(t0, p0, width), np.interp(t0, t1, smooth(t1, p1, width))
+        apart = np.nonzero((np.abs(m0 - m1) > 100.0) & (t0 > START_TRANSIENT))[0]
+        late = t0 > after
+        out.append(f"| {var[1]} | {t0[apart[0]]:.2f} | {np.std(m1[late]) / np.std(m0[late]):.2f} |" if len(apart)
+                   else f"| {var[1]} | never | {np.std(m1[late]) / np.std(m0[late]):.2f} |")
     return "\n".join(out) + "\n"
 
 
@@ -495,6 +515,7 @@ def main(argv=None) -> int:
                    help="directories of `tisph bench --json` files (variation 1): the cost of each setting")
     p.add_argument("--early", default="0,3", help="the early window T0,T1 of the model tables (default 0,3)")
     p.add_argument("--pressure-dp", type=float, help="the resolution of p_wall.png (default: COARSE)")
+    p.add_argument("--model-dp", type=float, help="the resolution the model tables compare at (default: COARSE)")
     a = p.parse_args(argv)
     runs = find_runs(a.dirs)
     bench = read_bench(a.bench)
@@ -513,7 +534,8 @@ def main(argv=None) -> int:
     for m in made:
         if m:
             print(f"wrote {m}", file=sys.stderr)
-    text = (tables(runs, dps, find_runs(a.roundoff), scoring.parse_window(a.early)) + scene_table(runs, dps[-1])
+    text = (tables(runs, dps, find_runs(a.roundoff), scoring.parse_window(a.early), a.model_dp)
+            + scene_table(runs, dps[-1])
             + bench_table(bench))
     if a.tables:
         a.tables.write_text(text)
