@@ -80,6 +80,30 @@ def report_scene(scene: str) -> list[str]:
                 e = difference_rms(cols["t"], cols[p], reference["t"], reference[p], w) * scale
                 cells.append("n/a" if e != e else f"{e:.1f} {unit}")
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return lines + [""] + against_finest(scene, models)
+
+
+def against_finest(scene: str, models: dict) -> list[str]:
+    """Where the scene's ladder has a run finer than dp = 0.008 (over a shorter window): each
+    dp = 0.008 run's RMS difference from it, beside the no-model runs at 0.01 and 0.008.  A
+    model that brings the 0.008 run closer to the finer one does what refining does."""
+    finer = sorted((p for p in (LADDER / scene).glob("dp_*") if float(p.name[3:]) < 0.008),
+                   key=lambda p: float(p.name[3:]))
+    if not finer:
+        return []
+    ref = columns(finer[0])
+    window = (0.0, float(json.loads((finer[0] / "summary.json").read_text())["t_end"]))
+    rows = [(f"no model, dp {dp}", columns(LADDER / scene / f"dp_{dp}")) for dp in ("0.01", "0.008")]
+    rows += [(f"{LABELS.get(name, name)}, dp 0.008", cols) for name, cols in models.items()]
+    head = " | ".join(PROBES)
+    lines = [f"### {scene}: against the finest run (no model, {finer[0].name.replace('_', ' ')}), "
+             f"t in [{window[0]:g}, {window[1]:g}] s", "", f"| run | {head} |", "| --- |" + " --- |" * len(PROBES)]
+    for label, cols in rows:
+        cells = []
+        for p in PROBES:
+            unit, scale = ("mm", 1e3) if p == "eta" else ("Pa", 1.0)
+            cells.append(f"{difference_rms(cols['t'], cols[p], ref['t'], ref[p], window) * scale:.1f} {unit}")
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
     return lines + [""]
 
 
