@@ -128,6 +128,29 @@ def fixed_state():
                      "wendland", "box", "a fixed particle set", view)
 
 
+def test_compared_panels_name_the_models_in_which_they_differ():
+    """Runs of one scene with and without a model have the same title: the subtitles name the
+    differing model words, and only those; panels that do not differ keep their subtitles."""
+    from tisph.render.compare import label_models
+
+    words = {"physics.kernel": "wendland", "physics.eos": "tait", "physics.viscosity": "artificial",
+             "physics.density_diffusion": "molteni", "physics.turbulence": "none"}
+    states = [fixed_state() for _ in range(3)]
+    for state, change in zip(states, ({}, {"physics.viscosity": "laminar", "physics.turbulence": "sps"},
+                                      {"physics.viscosity": "laminar"})):
+        state.models = {**words, **change}
+    label_models(states)
+    assert [s.subtitle for s in states] == [
+        "a fixed particle set; viscosity artificial, turbulence none",
+        "a fixed particle set; viscosity laminar, turbulence sps",
+        "a fixed particle set; viscosity laminar, turbulence none"]
+    same = [fixed_state() for _ in range(2)]
+    for state in same:
+        state.models = dict(words)
+    label_models(same)
+    assert [s.subtitle for s in same] == ["a fixed particle set"] * 2
+
+
 def ggui_or_skip():
     from conftest import skip_or_fail
 

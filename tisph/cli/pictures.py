@@ -130,7 +130,7 @@ def cmd_compare(args) -> int:
     if not parent.is_dir() or not os.access(parent, os.W_OK):
         raise ConfigError(f"--out {out}: {parent} is not a writable directory")
     from .. import backend
-    from ..render.compare import RunFailed, colour_range, resolve, shared_view, state_of
+    from ..render.compare import RunFailed, colour_range, label_models, resolve, shared_view, state_of
 
     scene_overrides = overrides(args)
     sources = [resolve(a, args.at, scene_overrides) for a in args.runs]
@@ -149,6 +149,7 @@ def cmd_compare(args) -> int:
         print(f"tisph: {e}", file=sys.stderr)
         return EXIT_UNSTABLE
     shared_view(states)
+    label_models(states)
     lo, hi = colour_range(states, args.color, args.color_max)
     out.parent.mkdir(parents=True, exist_ok=True)
     image = render(renderer, states, args.color, lo, hi)

@@ -63,6 +63,9 @@ class Models:
     density_diffusion: DensityDiffusion = DensityDiffusion.MOLTENI
     turbulence: Turbulence = Turbulence.NONE
 
+    KEYS = ("physics.kernel", "physics.eos", "physics.viscosity", "physics.density_diffusion", "physics.turbulence")
+    """The settings whose words choose the models (`from_settings`; gamma chooses only the fast path)."""
+
     @classmethod
     def from_settings(cls, s) -> "Models":
         """The switches of a `tisph.config.Settings`."""

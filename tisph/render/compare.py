@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..config import ConfigError, Settings, load_settings
+from ..models import Models
 from ..snapshots import SNAPSHOTS, SnapshotError, read_snapshot_near
 from .quantities import QUANTITIES, auto_limit, fluid_values
 from .state import FlowState
@@ -74,6 +75,15 @@ def shared_view(states: list[FlowState]) -> None:
         view = view.union(s.view)
     for s in states:
         s.view = view
+
+
+def label_models(states: list[FlowState]) -> None:
+    """Name in each panel's subtitle the model words in which the panels differ (runs of one
+    scene with no model, SPS and the mixing length look alike in their titles)."""
+    keys = [k for k in Models.KEYS if len({s.models.get(k) for s in states}) > 1]
+    if keys:
+        for s in states:
+            s.subtitle += "; " + ", ".join(f"{k.split('.', 1)[1]} {s.models.get(k, '?')}" for k in keys)
 
 
 def colour_range(states: list[FlowState], quantity: str, color_max: float | None) -> tuple[float, float]:

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from ..config import PARAM_BY_KEY, Settings
+from ..models import Models
 from ..scene import FLUID
 from .view import View, lattice_spacing, motion_range
 
@@ -30,6 +31,7 @@ class FlowState:
     title: str  # the scene name
     subtitle: str  # the scene description
     view: View
+    models: dict = field(default_factory=dict)  # the run's model words, by settings key (`Models.KEYS`)
     cache: dict = field(default_factory=dict, repr=False)  # quantities computed once per state
 
     @property
@@ -41,7 +43,8 @@ class FlowState:
         s = solver.settings
         d = solver.snapshot_fields()
         return cls(d["x"], d["v"], d["rho"], d["kind"], solver.t, s.dp, solver.initial.mass(s["physics.rho0"]), s.h,
-                   s["physics.kernel"], s["scene.name"], s["scene.description"], view or View.for_tank(s))
+                   s["physics.kernel"], s["scene.name"], s["scene.description"], view or View.for_tank(s),
+                   {k: s[k] for k in Models.KEYS})
 
     @classmethod
     def from_snapshot(cls, file_attrs: dict, snap_attrs: dict, arrays: dict, source: Path,
@@ -53,7 +56,8 @@ class FlowState:
         return cls(arrays["x"], arrays["v"], arrays["rho"], arrays["kind"], float(snap_attrs["t"]), settings.dp,
                    v["physics.rho0"] * dx * dz, settings.h, v["physics.kernel"], v["scene.name"],
                    v["scene.description"],
-                   view or View.for_tank(settings, motion_range(settings, (snap_attrs["tank_x"],) * 2)))
+                   view or View.for_tank(settings, motion_range(settings, (snap_attrs["tank_x"],) * 2)),
+                   {k: v[k] for k in Models.KEYS})
 
 
 def settings_from_snapshot(file_attrs: dict, source: Path) -> Settings:
