@@ -11,7 +11,6 @@ the median of the rounds' ratios to no model.  Figures are printed, never assert
 """
 import argparse
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -37,7 +36,7 @@ def main(argv=None) -> int:
     tisph.backend.init("cpu", "f64")
     from tisph import runner, snapshots
     from tisph.solver import Solver
-    from versus import take_steps
+    from versus import interleaved
 
     checkpoint, _, blob = snapshots.load_checkpoint(a.run_dir / snapshots.CHECKPOINT)
     solvers = {}
@@ -49,13 +48,7 @@ def main(argv=None) -> int:
         solver.load_state(checkpoint)
         solver.step()
         solvers[name] = solver
-    seconds = {name: [] for name in CASES}
-    for _ in range(a.rounds):
-        for name, solver in solvers.items():
-            t0 = time.perf_counter()
-            if not take_steps(solver, a.batch):
-                raise SystemExit(f"model_cost: {name}: {solver.reason}")
-            seconds[name].append((time.perf_counter() - t0) / a.batch)
+    seconds = interleaved(solvers, a.rounds, a.batch, "model_cost")
     n = solvers["no model"].n_particles
     print(f"dp = {solvers['no model'].settings.dp:g}, {n} particles, from t = {checkpoint['t']:.3f} s: "
           f"{a.rounds} rounds of {a.batch} steps each")

@@ -66,6 +66,19 @@ def take_steps(solver, n: int) -> bool:
     return True
 
 
+def interleaved(solvers: dict, rounds: int, batch: int, who: str) -> dict:
+    """Each solver's seconds a step in each round: the solvers take turns at `batch` steps for
+    `rounds` rounds, so that the VM's swings hit them alike."""
+    seconds = {name: [] for name in solvers}
+    for _ in range(rounds):
+        for name, solver in solvers.items():
+            t0 = time.perf_counter()
+            if not take_steps(solver, batch):
+                raise SystemExit(f"{who}: {name}: {solver.reason}")
+            seconds[name].append((time.perf_counter() - t0) / batch)
+    return seconds
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("rev", help="the git revision to compare with (e.g. HEAD~3)")
@@ -92,13 +105,7 @@ def main(argv=None) -> int:
             state = developed_flow.load(a.run_dir, refine=True).save_state()
         order = [old, "tisph"] if a.rev_first else ["tisph", old]
         solvers = {package: solver_of(package, a.run_dir, state) for package in order}
-        seconds = {package: [] for package in order}
-        for _ in range(a.rounds):
-            for package, solver in solvers.items():
-                t0 = time.perf_counter()
-                if not take_steps(solver, a.batch):
-                    raise SystemExit(f"versus: {package}: {solver.reason}")
-                seconds[package].append((time.perf_counter() - t0) / a.batch)
+        seconds = interleaved(solvers, a.rounds, a.batch, "versus")
     n = solvers["tisph"].n_particles
     print(f"dp = {solvers['tisph'].settings.dp:g}, {n} particles, from t = {solvers['tisph'].t:.3f} s: "
           f"{a.rounds} rounds of {a.batch} steps each, {order[0]} built first")
