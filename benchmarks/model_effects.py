@@ -3,7 +3,8 @@
     python benchmarks/model_effects.py collect SCENE MODEL RUN_DIR   # keep a run's probes.csv and summary.json
     python benchmarks/model_effects.py report                        # the tables and figures of docs/validation.md
 
-Kept runs live in docs/data/models/SCENE/MODEL/ (MODEL: none, laminar, sps, mixing_length; the no-model run
+Kept runs live in docs/data/models/SCENE/MODEL/ (MODEL: none, laminar, sps, mixing_length, or MODEL_twin: the
+same settings run by code that sums in another order, the round-off floor; the no-model run
 of a scene on the convergence ladder is the ladder's dp = 0.008 run, docs/data/convergence/SCENE/dp_0.008,
 and MODEL none is kept only for the scenes that have none there).
 For each scene the report gives the RMS difference of each model's run from the no-model run
@@ -41,8 +42,10 @@ def collect(scene: str, model: str, run: Path) -> None:
 
 
 def model_runs(scene: str) -> list[Path]:
-    """The scene's kept runs with a model (laminar viscosity counts), not the no-model one."""
-    return sorted(p for p in (DATA / scene).glob("*") if (p / "probes.csv").exists() and p.name != "none")
+    """The scene's kept runs with a model (laminar viscosity counts), not the no-model one nor the
+    round-off twins (MODEL_twin: MODEL's settings, run by code that sums in another order)."""
+    return sorted(p for p in (DATA / scene).glob("*") if (p / "probes.csv").exists() and p.name != "none"
+                  and not p.name.endswith("_twin"))
 
 
 def no_model_run(scene: str) -> Path:
@@ -69,6 +72,11 @@ def report_scene(scene: str) -> list[str]:
     if "laminar" in models:  # the thesis' pairings change the viscosity too: what the model adds to it
         rows += [(f"{LABELS.get(name, name)} against laminar viscosity alone", cols, models["laminar"])
                  for name, cols in models.items() if name != "laminar"]
+    for twin in sorted((DATA / scene).glob("*_twin")):  # the floor below which no difference means anything
+        name = twin.name[:-len("_twin")]
+        if name in models:
+            rows.append((f"{LABELS.get(name, name)}, its sums in another order (the round-off floor)", columns(twin),
+                         models[name]))
     head = " | ".join(f"{p} {w[0]:g}-{w[1]:g} s" for p in PROBES for w in WINDOWS)
     lines = [f"### {scene}: RMS differences at dp = 0.008 m", "",
              f"| run | {head} |", "| --- |" + " --- |" * (len(PROBES) * len(WINDOWS))]

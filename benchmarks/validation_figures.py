@@ -105,6 +105,8 @@ def find_runs(dirs: list[Path]) -> list[Run]:
             probes = path.parent / "probes.csv"
             if "settings" not in summary or not probes.exists() or summary["status"] not in ("ok", "unstable"):
                 continue  # not a run, or one stopped before its end
+            if path.parent.name.endswith("_twin"):
+                continue  # a round-off twin of a run kept beside it (benchmarks/model_effects.py)
             runs.append(Run(path.parent, summary, scoring.read_columns(probes)))
     return runs
 
