@@ -19,13 +19,13 @@ from __future__ import annotations
 
 import csv
 import json
-import shutil
 import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+from benchmarks.convergence import keep  # noqa: E402
 from tisph.analysis import plots, scoring  # noqa: E402
 from tisph.analysis.convergence import difference_rms  # noqa: E402
 from tisph.config import Probe  # noqa: E402
@@ -41,12 +41,9 @@ def collect(sweep: Path, name: str) -> None:
     done = [r for r in rows if r["status"] in ("ok", "unstable")]
     if not done:
         raise SystemExit(f"{sweep}: no finished case")
-    out.mkdir(parents=True, exist_ok=True)
     for r in done:
-        case = out / "cases" / r["case"]
-        case.mkdir(parents=True, exist_ok=True)
-        for f in ("probes.csv", "summary.json"):
-            shutil.copy(Path(r["dir"]) / f, case / f)
+        run = Path(r["dir"])
+        keep(run, out / "cases" / r["case"], json.loads((run / "summary.json").read_text()))
     with (out / "sweep.csv").open("w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()
