@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .models import DensityDiffusion, Eos, Kernel, Turbulence, Viscosity, words
+from .models import DensityDiffusion, Eos, Kernel, Scheme, Turbulence, Viscosity, words
 
 
 class ConfigError(ValueError):
@@ -135,11 +135,21 @@ PARAMS: tuple[Param, ...] = (
       doc="density diffusion: none, Molteni & Colagrossi 2009, or Fourtakas et al. 2019"),
     P("physics", "delta", float, 0.1, "", 0.0, None, doc="delta-SPH coefficient"),
     P("time", "t_end", float, 10.0, "s", 0.0, None, low_open=True, doc="simulated time"),
+    P("time", "scheme", str, "wcsph", choices=words(Scheme),
+      doc="pressure scheme: weakly compressible (wcsph) or divergence-free SPH (dfsph, Bender & Koschier 2015)"),
     P("time", "cfl", float, 0.2, "", 0.0, 1.0, low_open=True, doc="Courant number of the variable dt"),
     P("time", "coefdtmin", float, 0.05, "", 0.0, 1.0, low_open=True,
       doc="dt floor = coefdtmin h / c0"),
     P("time", "integrator", str, "symplectic", choices=("symplectic", "verlet"), doc="time integration"),
     P("time", "verlet_steps", int, 40, "", 1, None, doc="Verlet: a plain Euler step every this many steps"),
+    P("dfsph", "cfl", float, 0.4, "", 0.0, 1.0, low_open=True,
+      doc="dfsph: dt = cfl dp / max |v| (Courant number on the flow speed)"),
+    P("dfsph", "dt_max", float, 0.005, "s", 0.0, None, low_open=True, doc="dfsph: the largest time step"),
+    P("dfsph", "density_tolerance", float, 0.001, "", 0.0, 1.0, low_open=True,
+      doc="dfsph: the density solve stops at this mean compression (rho - rho0) / rho0"),
+    P("dfsph", "divergence_tolerance", float, 0.01, "1/s", 0.0, None, low_open=True,
+      doc="dfsph: the divergence solve stops at this mean (D rho / Dt) / rho0"),
+    P("dfsph", "max_iterations", int, 100, "", 2, 10000, doc="dfsph: iteration cap of each solve"),
     P("output", "interval", float, 0.01, "s", 0.0, None, low_open=True, doc="probe row interval"),
     P("output", "snapshot_interval", float, 0.0, "s", 0.0, None,
       doc="HDF5 particle snapshot interval; 0 writes none"),
@@ -351,6 +361,11 @@ def check_consistency(s: Settings, where: str = "") -> None:
         if L < 8 * s.h:
             raise ConfigError(f"{where}domain.periodic_x = true: tank.length = {L:g} must be at least "
                               f"4 cells of 2h = {2 * s.h:g}")
+    if v["time.scheme"] == "dfsph":
+        layers = math.ceil((2.0 * s.h - 0.5 * dp) / dp - 1e-9)  # a wall as deep as the support of fluid beside it
+        if v["boundary.layers"] < layers:
+            raise ConfigError(f"{where}boundary.layers = {v['boundary.layers']}: time.scheme = 'dfsph' needs walls "
+                              f"as deep as the kernel support 2h, at least {layers} layers")
     if v["motion.type"] == "file" and not v["motion.file"]:
         raise ConfigError(f"{where}motion.file: required when motion.type = 'file'")
     check_memory(s, where)

@@ -15,20 +15,24 @@ from .scene import FLUID, InitialParticles
 EXCLUDED = -1  # a fluid particle taken out of the computation (DualSPHysics' PartsOut)
 
 
-def state_type(real):
+def state_type(real, extra: tuple[str, ...] = ()):
+    """The permuted members; `extra` names more scalars a scheme keeps per particle across
+    sorts (DFSPH's stiffness)."""
     vec2 = ti.types.vector(2, real)
     return ti.types.struct(x=vec2, v=vec2, rho=real, x_n=vec2, v_n=vec2, rho_n=real,
-                           kind=ti.i32, pid=ti.i32)
+                           kind=ti.i32, pid=ti.i32, **{name: real for name in extra})
 
 
 @ti.data_oriented
 class Particles:
-    def __init__(self, initial: InitialParticles, real, shift: float = 0.0):
-        """`initial` is in the tank frame; the tank starts at world x = tank x + `shift` (S(0))."""
+    def __init__(self, initial: InitialParticles, real, shift: float = 0.0, extra: tuple[str, ...] = ()):
+        """`initial` is in the tank frame; the tank starts at world x = tank x + `shift` (S(0));
+        `extra`: scalars of the scheme's own in the state (`state_type`), zero at first."""
         self.n = len(initial.x)
         self.n_boundary = initial.n_boundary
         self.n_fluid = initial.n_fluid
-        members = state_type(real)
+        self.extra = extra
+        members = state_type(real, extra)
         self.state = members.field(shape=self.n, layout=ti.Layout.SOA)
         self.scratch = members.field(shape=self.n, layout=ti.Layout.SOA)
         self.acc = ti.Vector.field(2, real, self.n)
@@ -55,7 +59,8 @@ class Particles:
         self.state.from_numpy({
             "x": x, "v": zeros2, "rho": rho,
             "x_n": x, "v_n": zeros2, "rho_n": rho,
-            "kind": initial.kind.astype(np.int32), "pid": np.arange(self.n, dtype=np.int32)})
+            "kind": initial.kind.astype(np.int32), "pid": np.arange(self.n, dtype=np.int32),
+            **{name: np.zeros(self.n, f) for name in self.extra}})
         if self.n_boundary:
             self.bound_ref.from_numpy(initial.x[: self.n_boundary].astype(f))
 

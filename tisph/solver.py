@@ -1,36 +1,25 @@
-"""The WCSPH solver: particles, neighbour grid, the fused force pass and the integrator."""
+"""The WCSPH solver: the fused force pass and the integrator on `SolverBase`'s particles and grid."""
 from __future__ import annotations
 
 import math
 
-import numpy as np
-
-from . import archs, backend
 from .config import Settings
-from .forces import Interaction, RuntimeParams
-from .grid import Grid
-from .models import Models, turbulence, viscosity
-from .motion import Motion, motion_from_settings
-from .particles import Particles
-from .probes import ProbeSet
-from .scene import build_particles
+from .forces import Interaction
+from .models import Models, viscosity
+from .motion import Motion
+from .solver_base import SolverBase
 from .stepping.integrators import Integrator, Symplectic, Verlet
 from .stepping.rules import cells_hold, cfl_time_step
 from .stepping.stepper import BAD_TIME_STEP, EXCLUDED_PARTICLES, SORT_DUE_MID_STEP, STEPS_PER_LAUNCH, Stepper
 
 
-# On CPU a parallel loop costs ~0.1 ms to dispatch (thread-pool wake-ups, measured on a
-# 2-core VM); below these particle counts one thread is faster: for the force pass and the
-# integrator, and for the memory-bound neighbour sort.
-SERIAL_BELOW = 6000
-SERIAL_SORT_BELOW = 60000
 # Cells are this fraction wider than the support 2h, so that later evaluations can reuse the
 # cells of a sort while no particle has moved more than half of the excess (a particle moves
 # ~0.2% of 2h in a step at dp = 0.008): a sort every ~10 steps instead of two a step.
 CELL_SKIN = 0.02
 
 
-class Solver:
+class Solver(SolverBase):
     """Weakly compressible SPH in a moving 2-D tank (SPEC sections 3-6).
 
     `step()` advances one Symplectic (or Verlet) step with the variable time step; the
@@ -43,99 +32,37 @@ class Solver:
         """`parallel`: None picks by particle count (SERIAL_BELOW); True or False forces it (tests).
         `motion`: the tank motion, if not the settings' own (the live window's adjustable one).
         `symmetric`: the pair pass; None picks the symmetric one on CPU and gather on GPUs."""
-        backend.init(arch, precision)
-        arch, precision = backend.current()  # what `gpu` became, and f32 where its Vulkan has no f64
-        archs.check_models(arch, precision, settings.values)
-        real = backend.real()
-        self.settings = settings
-        self._initial_values = dict(settings.values)  # what `restart` returns to
-        self.arch, self.precision = arch, precision
-        self._motion_given = motion is not None
-        self.motion = motion or motion_from_settings(settings)
-        self.initial = build_particles(settings)
-        self.particles = Particles(self.initial, real, shift=self.motion.position(0.0))
-        cpu, n = arch == "cpu", self.particles.n
-        serial = cpu and n < SERIAL_BELOW if parallel is None else not parallel
-        serial_sort = cpu and n < SERIAL_SORT_BELOW if parallel is None else not parallel
-        period = self.initial.length if settings["domain.periodic_x"] else 0.0
-        # a periodic x wraps positions in the predictor, which old cells would not follow
-        self.skin = 0.0 if period else CELL_SKIN * 2.0 * settings.h
-        self.grid = Grid(self.particles, *self._domain_box(), cell_size=2.0 * settings.h + self.skin,
-                         stable=cpu, serial=serial_sort, period_x=period)
-        self.sorts = 0  # neighbour sorts so far
+        self._set_up(settings, arch, precision, parallel, motion, CELL_SKIN * 2.0 * settings.h)
         self._sorted_at = None  # (tank position S, particles.restores) at the last sort
         self._drift = math.inf  # bound on how far a fluid particle has moved since then
-        self.models = Models.from_settings(settings)
-        self.prm = RuntimeParams(real)
-        self.set_runtime_params()
+        cpu = arch == "cpu"
         symmetric = cpu if symmetric is None else symmetric
         # the symmetric pass lists the pairs within 2h + skin at each traversal, and visits only
         # those while the cells hold (no list without a skin: periodic x)
-        self.interaction = Interaction(self.particles, self.grid, self.prm, real, serial, symmetric,
+        self.interaction = Interaction(self.particles, self.grid, self.prm, self.real, self._serial, symmetric,
                                        list_radius=2.0 * settings.h + self.skin if self.skin > 0.0 else 0.0)
         self.interaction.allocate_for(self.models)
-        self._serial = serial
         self.integrator = self._make_integrator(settings["time.integrator"])
         self._euler_next = False  # a Verlet step that must be Euler (after a switch to Verlet)
-        self.probes = ProbeSet(self.particles, self.grid, self.prm, settings.probes, settings["tank.height"],
-                               settings.dp, self.initial.still_level, real, serial)
-        self.t = 0.0
-        self.steps = 0
-        self.dt = 0.0
-        self.dt_floor_steps = 0
-        self.excluded = [0] * len(Integrator.CAUSES)
-        self.status, self.reason = "ok", ""
         self._forces_fresh = False  # forces at the current state already evaluated
         self._stepper = None  # several steps a launch (`advance`), built on first use
-        self.integrator.place_boundary(self.motion.position(0.0), self.motion.velocity(0.0))
-        self._initial_state, self._initial_skin = self.save_state(), self.skin
+        self._ready()
 
     def restart(self) -> None:
         """Back to what a new solver of the same settings would be: time 0, the initial
         particles, the settings' models, numbers, integrator and motion (a motion given to
         the constructor is kept as it is now).  The compiled kernels stay: tests share
         solvers so (`tests/test_restart.py` checks it gives a new solver's run to the bit)."""
-        self.settings.values = dict(self._initial_values)
-        if not self._motion_given:
-            self.motion = motion_from_settings(self.settings)
-        self.models = Models.from_settings(self.settings)
+        self._restart_common()
         self.interaction.allocate_for(self.models)
-        self.set_runtime_params()
         name = self.settings["time.integrator"]
         if not isinstance(self.integrator, Verlet if name == "verlet" else Symplectic):
             self.integrator = self._make_integrator(name)
             self._stepper = None
-        self.load_state(self._initial_state)
-        self.sorts, self._sorted_at, self._drift = 0, None, math.inf
-        self.skin = self._initial_skin
+        self._sorted_at, self._drift = None, math.inf
         self._euler_next = False
         self.interaction.has_list = False
         self.integrator.place_boundary(self.motion.position(0.0), self.motion.velocity(0.0))
-
-    # -- set-up -------------------------------------------------------------
-    def _domain_box(self):
-        s = self.settings
-        wall = s["boundary.layers"] * s.dp
-        margin = 2.0 * s.h
-        s_min, s_max = self.motion.extent(s["time.t_end"])
-        top = s["tank.height"] + wall + margin
-        if not s["tank.lid"]:
-            top += s["domain.margin_top"] * s["tank.height"]
-        lo = (-wall + s_min - margin, -wall - margin)
-        hi = (s["tank.length"] + wall + s_max + margin, top)
-        return lo, hi
-
-    def set_runtime_params(self) -> None:
-        """Copy the numeric settings into the kernels' 0-D fields (no recompile)."""
-        s = self.settings
-        h = s.h
-        self.prm.set(h=h, m=self.initial.mass(s["physics.rho0"]), rho0=s["physics.rho0"], c0=s.c0,
-                     gamma=s["physics.gamma"], g=s["physics.gravity"], g_x=s["physics.body_force_x"],
-                     alpha=s["physics.alpha"],
-                     alpha_bound=s["physics.visco_bound_factor"], nu=s["physics.nu"], delta=s["physics.delta"],
-                     eta2=0.01 * h * h, rho_min=s["domain.rho_min"], rho_max=s["domain.rho_max"],
-                     cs=s["physics.cs"], ci=s["physics.ci"], sps_delta=turbulence.sps_delta(s.dp))
-        self.dt_min = s["time.coefdtmin"] * h / s.c0
 
     def set_models(self, **choices: str) -> None:
         """Switch models by name on a live solver, e.g. set_models(kernel="cubic").
@@ -175,11 +102,6 @@ class Solver:
             self._stepper = None  # it runs the integrator it was built with
             self._euler_next = True
             self._forces_fresh = False
-
-    def set_number(self, name: str, value: float) -> None:
-        """Change a runtime number (alpha, delta, ...) between steps; nothing recompiles."""
-        self.prm.set(**{name: value})
-        self._forces_fresh = False
 
     # -- stepping -----------------------------------------------------------
     def _evaluate(self, shift: float, sort: bool = False) -> None:
@@ -294,80 +216,11 @@ class Solver:
             return self.step()
         return True
 
-    def _exclusions_allowed(self) -> bool:
-        new = self.integrator.new_exclusions()
-        self.excluded = [a + b for a, b in zip(self.excluded, new)]
-        limit = self.settings["domain.excluded_max"] * self.particles.n_fluid
-        if sum(self.excluded) <= limit:
-            return True
-        causes = ", ".join(f"{n} {c}" for n, c in zip(self.excluded, Integrator.CAUSES) if n)
-        self._fail(f"{sum(self.excluded)} fluid particles excluded ({causes}), "
-                   f"more than domain.excluded_max = {self.settings['domain.excluded_max']:g}", self.steps + 1)
-        return False
-
-    def _fail(self, reason: str, step: int | None = None) -> bool:
-        """Mark the run unstable; the state stays the last good one (step `self.steps`, time `self.t`)."""
-        self.status = "unstable"
-        self.reason = f"{reason} in step {self.steps + 1 if step is None else step}, from t = {self.t:.6g} s"
-        return False
-
-    # -- measuring ----------------------------------------------------------
-    def tank_x(self) -> float:
-        return self.motion.position(self.t)
-
     def measure(self) -> list[float]:
         """Probe values at the current time, in the scene's declaration order."""
         self._evaluate(self.tank_x(), sort=True)  # the probes search fresh cells
         self._forces_fresh = True
         return self.probes.measure(self.models, self.tank_x())
 
-    def save_state(self) -> dict:
-        return {"particles": self.particles.snapshot(), "t": self.t, "steps": self.steps, "dt": self.dt,
-                "dt_floor_steps": self.dt_floor_steps, "excluded": list(self.excluded),
-                "status": self.status, "reason": self.reason}
-
-    def load_state(self, saved: dict) -> None:
-        self.particles.restore(saved["particles"])
-        for key in ("t", "steps", "dt", "dt_floor_steps", "status", "reason"):
-            setattr(self, key, saved[key])
-        self.excluded = list(saved["excluded"])
-        self._forces_fresh = False
-
-    def warm_up(self) -> None:
-        """Compile every kernel by taking a step, then one more with `advance`, and measuring;
-        then restore the state."""
-        saved = self.save_state()
-        self.step()
-        self.advance(max_steps=1)
-        self.measure()
-        self.load_state(saved)
-
-    # -- figures ------------------------------------------------------------
-    @property
-    def n_particles(self) -> int:
-        return self.particles.n
-
-    def density_error(self) -> float:
-        """max |rho / rho0 - 1| of the fluid now (the compressibility the sound speed allows)."""
-        return float(self.integrator.density_error())
-
-    def active_fluid(self) -> int:
-        return self.particles.n_fluid - sum(self.excluded)
-
-    def bytes_per_particle(self) -> float:
-        extra = self.grid.bytes() + 8 * 3 * self.probes.n_points + self.interaction.bytes()
-        return self.particles.bytes_per_particle() + extra / self.particles.n
-
-    def snapshot_fields(self) -> dict[str, np.ndarray]:
-        """Particle arrays in id order for a snapshot (pressure as of the last evaluation)."""
-        d = self.particles.state.to_numpy()
-        order = np.argsort(d["pid"])
-        p = self.particles.p.to_numpy()[order]
-        return {"x": d["x"][order], "v": d["v"][order], "rho": d["rho"][order], "p": p,
-                "kind": d["kind"][order].astype(np.int8), "id": d["pid"][order].astype(np.int32)}
-
-    def fluid_state(self) -> dict[str, np.ndarray]:
-        """Fluid particles by id: x, v, rho, kind (for tests and analysis)."""
-        d = self.particles.by_id()
-        keep = d["pid"] >= self.particles.n_boundary
-        return {k: a[keep] for k, a in d.items()}
+    def _scheme_bytes(self) -> int:
+        return self.interaction.bytes()

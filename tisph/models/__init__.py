@@ -20,6 +20,12 @@ from dataclasses import dataclass
 from enum import Enum, StrEnum
 
 
+class Scheme(StrEnum):
+    """The pressure scheme: weakly compressible (an equation of state) or divergence-free (a solve)."""
+    WCSPH = "wcsph"
+    DFSPH = "dfsph"
+
+
 class Kernel(StrEnum):
     WENDLAND = "wendland"
     CUBIC = "cubic"

@@ -1,4 +1,5 @@
-"""The rules of a step that Python (`Solver.step`) and the fused launch (`Stepper`) both apply.
+"""The rules of a step: those Python (`Solver.step`) and the fused launch (`Stepper`) both apply,
+and DFSPH's time step from the flow.
 
 Each is a `ti.pyfunc`: the same source runs in Python on Python floats and inside a kernel
 in f64, so the rule is written once and both paths round alike (the square root is
@@ -32,3 +33,17 @@ def cells_hold(drift, shift, sorted_at, skin):
     are wider than 2h."""
     moved = ti.abs(shift - sorted_at)
     return 2.0 * (moved if drift < moved else drift) <= skin
+
+
+@ti.pyfunc
+def flow_time_step(cfl, dp, v_max, acc_max, dt_max):
+    """DFSPH's time step, set by the flow, not the sound speed (Bender & Koschier 2017, sec. 5):
+    dt = min(cfl dp / max |v|, sqrt(cfl dp / max |a|)): no particle moves more than cfl dp in a
+    step at its speed, nor twice that from rest under its acceleration; at most `dt_max`
+    (which also holds the viscous limit and the forcing's period)."""
+    dt = dt_max
+    if v_max * dt > cfl * dp:
+        dt = cfl * dp / v_max
+    if acc_max * dt * dt > cfl * dp:
+        dt = ti.sqrt(cfl * dp / acc_max)
+    return dt

@@ -1,0 +1,238 @@
+"""`DfsphSolver`: divergence-free SPH (Bender & Koschier 2015, 2017) in the moving tank.
+
+One step (SPEC section 9, the 2015 order), from positions whose cells, list, density and
+factor are fresh:
+
+1. the non-pressure accelerations (gravity, viscosity, turbulence) and the time step from
+   the flow (`stepping.rules.flow_time_step`); v* = v + dt a, and the last step's pressure
+   as the density solve's warm start;
+2. the density solve: pushes v* until the predicted mean compression is below
+   `dfsph.density_tolerance` (two iterations at least);
+3. x += dt v*; the walls move with the tank; failed fluid particles are excluded;
+4. a neighbour sort, then the list, density and factor at the new positions;
+5. the divergence solve: pushes v until the mean D rho / Dt is below
+   `dfsph.divergence_tolerance` (one iteration at least; half the last step's as a warm start).
+
+There is no equation of state, so `physics.eos`, `physics.density_diffusion`,
+`time.integrator` and `time.cfl` do not apply; the artificial viscosity uses c0.
+"""
+
+import math
+
+import numpy as np
+import taichi as ti
+
+from ..config import Settings
+from ..models import kernels, viscosity
+from ..motion import Motion
+from ..scene import FLUID
+from ..solver_base import SolverBase
+from ..stepping.integrators import Integrator
+from ..stepping.rules import flow_time_step
+from .passes import PressurePasses
+
+STEPS_PER_ADVANCE = 64  # `advance`'s default step count, as WCSPH's launch
+FORCING_STEPS = 100  # at least this many steps a period of the tank's motion
+SOLVES = ("density", "divergence")
+TANK_DT = 1e-5  # s: the tank's acceleration as a central difference of its velocity
+
+
+@ti.data_oriented
+class Drift(Integrator):
+    """x += dt v of the fluid, and the walls where the tank is; exclusions as WCSPH's.
+
+    The summed density is no state, and falls below rho0 at the free surface by the missing
+    neighbours, so it is not checked against [rho_min, rho_max]."""
+
+    @ti.kernel
+    def drift(self, dt: float, shift: float, tank_v: float) -> ti.i32:
+        rho0 = self.prm.rho0[None]
+        self.clear_exclusions()
+        n_new = 0
+        ti.loop_config(serialize=self.serial)
+        for i in range(self.ps.n):
+            kind = self.ps.state.kind[i]
+            if kind == FLUID:
+                v = self.ps.state.v[i]
+                n_new += self._finish_fluid(i, self.ps.state.x[i] + dt * v, v, rho0, shift)
+            elif kind >= 0:
+                self._move_boundary(i, shift, tank_v)
+        return n_new
+
+
+def lattice_mass(settings: Settings, dx: float, dz: float) -> float:
+    """The mass that makes the summed density of a full dx x dz lattice rho0: rho0 / sum_l W(x_l)
+    (the lattice sums to 1.0105 / (dx dz) with Wendland at h = 1.3 dp, not 1)."""
+    h = settings.h
+    reach = int(math.ceil(2.0 * h / min(dx, dz))) + 1
+    i, j = np.meshgrid(np.arange(-reach, reach + 1), np.arange(-reach, reach + 1))
+    w, _ = kernels.evaluate(settings["physics.kernel"], np.hypot(i * dx, j * dz).ravel(), h)
+    return settings["physics.rho0"] / float(w.sum())
+
+
+class DfsphSolver(SolverBase):
+    """Divergence-free SPH: the same particles, walls, motion, probes and outputs as `Solver`."""
+
+    extra_state = ("kappa", "kappa_v")  # the two solves' stiffness: the next step's warm start
+
+    def __init__(self, settings: Settings, arch: str = "cpu", precision: str = "f64",
+                 parallel: bool | None = None, motion: Motion | None = None, symmetric: bool | None = None):
+        """As `Solver`'s; `symmetric` has no meaning here (one gather over the list)."""
+        self._set_up(settings, arch, precision, parallel, motion, skin=0.0)
+        self.passes = PressurePasses(self.particles, self.grid, self.prm, self.real, self._serial)
+        self.passes.allocate_for(self.models)
+        tank = (self.initial.length, self.initial.height, self.initial.dx, self.initial.dz, settings["tank.lid"])
+        self.integrator = Drift(self.particles, self.grid, self.prm, tank, self._serial)
+        self._fresh = False  # the cells, list, density and factor belong to the positions
+        self._clear_figures()
+        self._ready()
+
+    def _clear_figures(self) -> None:
+        self.iterations = {name: [0, 0, 0] for name in SOLVES}  # steps, iterations, most in a step
+        self.last_error = {name: 0.0 for name in SOLVES}
+        self.cap_hits = 0
+
+    def particle_mass(self) -> float:
+        return lattice_mass(self.settings, self.initial.dx, self.initial.dz)
+
+    def restart(self) -> None:
+        """Back to time 0 and the settings' models and numbers, the kernels kept (as `Solver.restart`)."""
+        self._restart_common()
+        self.passes.allocate_for(self.models)
+        self._clear_figures()
+        self.integrator.place_boundary(self.motion.position(0.0), self.motion.velocity(0.0))
+
+    def load_state(self, saved: dict) -> None:
+        super().load_state(saved)
+        self._fresh = False
+
+    def set_models(self, **choices: str) -> None:
+        """Switch models by name (as `Solver.set_models`); the pressure solve has none to switch."""
+        from ..config import PARAM_BY_KEY
+        from ..models import Models
+
+        values = dict(self.settings.values)
+        for name, value in choices.items():
+            values[f"physics.{name}"] = PARAM_BY_KEY[f"physics.{name}"].check(value, "")
+        self.settings.values = values
+        self.models = Models.from_settings(self.settings)
+        self.passes.allocate_for(self.models)
+
+    # -- stepping -----------------------------------------------------------
+    def _refresh(self) -> bool:
+        """Sort, then list, sum the density and the factor; False (and the run failed) on overflow."""
+        self.grid.sort()
+        self.sorts += 1
+        overflow = self.passes.neighbours(self.models)
+        self._fresh = True
+        if overflow:
+            return self._fail(f"{overflow} fluid particles had more than {self.passes.max_neighbours} neighbours "
+                              "within 2h (the fluid is compressed: lower dfsph.cfl or dfsph.density_tolerance)")
+        return True
+
+    def flow_time_step(self) -> float:
+        """The step `stepping.rules.flow_time_step` allows after the last non-pressure pass."""
+        s = self.settings
+        dt_max = min(s["dfsph.dt_max"],
+                     viscosity.time_step_limit(self.models.viscosity, s.h, self.prm.get("nu")))
+        period = getattr(self.motion, "period", None)
+        if period:
+            dt_max = min(dt_max, period / FORCING_STEPS)
+        return float(flow_time_step(s["dfsph.cfl"], s.dp, float(self.passes.v_max[None]),
+                                    float(self.passes.acc_max[None]), dt_max))
+
+    def _solve(self, name: str, dt: float, kappa, divergence: bool, scale: float, tolerance: float,
+               least: int) -> bool:
+        """Iterate one solve to its tolerance; False if it hit the iteration cap far from it."""
+        p, n_active, cap = self.passes, self.active_fluid(), self.settings["dfsph.max_iterations"]
+        error, done = p.residual(dt, kappa, divergence, n_active), 0
+        while (error > tolerance or done < least) and done < cap:
+            p.push(scale, kappa)
+            error = p.residual(dt, kappa, divergence, n_active)
+            done += 1
+        counts = self.iterations[name]
+        counts[0], counts[1], counts[2] = counts[0] + 1, counts[1] + done, max(counts[2], done)
+        self.last_error[name] = error
+        if error > tolerance:
+            self.cap_hits += 1
+            if not math.isfinite(error) or error > 100.0 * tolerance:
+                return False
+        return True
+
+    def step(self, t_stop: float = math.inf) -> bool:
+        """One DFSPH step (the module docstring), shortened to land on `t_stop` if it is near;
+        False once the run is unstable."""
+        if self.status != "ok":
+            return False
+        if not self._fresh and not self._refresh():
+            return False
+        s, p, ps, motion, t = self.settings, self.passes, self.particles, self.motion, self.t
+        if self.models.turbulent:
+            p.stress(self.models)
+        p.non_pressure(self.models, (motion.velocity(t + TANK_DT) - motion.velocity(t - TANK_DT)) / (2 * TANK_DT))
+        dt = self.flow_time_step()
+        left = t_stop - t
+        if 1e-3 * dt < left <= dt:
+            dt = left
+        elif dt < left < 2.0 * dt:
+            dt = 0.5 * left
+        if not math.isfinite(dt) or dt <= 0.0:
+            return self._fail("the time step is not finite (the velocities blew up)")
+        kappa, kappa_v = ps.state.kappa, ps.state.kappa_v
+        p.begin(dt, 1.0, kappa, True)
+        p.push(dt, kappa)
+        if not self._solve("density", dt, kappa, False, dt, s["dfsph.density_tolerance"], 2):
+            return self._fail(f"the density solve did not converge: mean compression "
+                              f"{100 * self.last_error['density']:.3g}% after {s['dfsph.max_iterations']} "
+                              "iterations (dfsph.max_iterations; lower dfsph.cfl)")
+        n_new = self.integrator.drift(dt, motion.position(t + dt), motion.velocity(t + dt))
+        if n_new and not self._exclusions_allowed():
+            self.integrator.back_to_level_n()
+            self._fresh = False
+            return False
+        if not self._refresh():
+            return False
+        p.begin(dt, 0.5, kappa_v, False)
+        p.push(1.0, kappa_v)
+        self._solve("divergence", dt, kappa_v, True, 1.0, s["dfsph.divergence_tolerance"], 1)
+        self.t, self.dt, self.steps = t + dt, dt, self.steps + 1
+        return True
+
+    def advance(self, t_stop: float = math.inf, max_steps: int = STEPS_PER_ADVANCE) -> bool:
+        """Steps until t >= t_stop or `max_steps` steps are taken, at least one; False once the
+        run is unstable.  The step that would pass t_stop is shortened to end on it."""
+        for _ in range(max(1, max_steps)):
+            if not self.step(t_stop):
+                return False
+            if self.t >= t_stop:
+                break
+        return True
+
+    # -- measuring ----------------------------------------------------------
+    def measure(self) -> list[float]:
+        """Probe values at the current time; the pressure is that of the last density solve."""
+        if not self._fresh:
+            self._refresh()
+        return self.probes.measure(self.models, self.tank_x())
+
+    def density_error(self) -> float:
+        """max (rho - rho0) / rho0 of the fluid now: the compression the solve left."""
+        if not self._fresh:
+            self._refresh()
+        return float(self.passes.max_compression())
+
+    def figures(self) -> dict:
+        """The solves' iterations a step (mean, max), and the last mean errors, for summary.json."""
+        out = {}
+        for name, (steps, total, most) in self.iterations.items():
+            out[f"{name}_iterations_mean"] = total / steps if steps else 0.0
+            out[f"{name}_iterations_max"] = most
+        out["density_error_mean"] = self.last_error["density"]
+        out["divergence_error_mean"] = self.last_error["divergence"]
+        out["iteration_cap_hits"] = self.cap_hits
+        return out
+
+    def _scheme_bytes(self) -> int:
+        from ..particles import field_bytes
+
+        return sum(field_bytes(f) for f in self.passes.fields())

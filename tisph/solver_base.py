@@ -1,0 +1,205 @@
+"""What every pressure scheme's solver holds: the particles, the neighbour grid, the probes,
+the tank motion, the clock and the run's status (`SolverBase`).
+
+The schemes subclass it: `tisph.solver.Solver` (weakly compressible SPH) and
+`tisph.dfsph.solver.DfsphSolver` (divergence-free SPH); `new_solver` picks one by the
+scene's `time.scheme`.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import archs, backend
+from .config import Settings
+from .forces import RuntimeParams
+from .grid import Grid
+from .models import Models, Scheme, turbulence
+from .motion import Motion, motion_from_settings
+from .particles import Particles
+from .probes import ProbeSet
+from .scene import build_particles
+from .stepping.integrators import Integrator
+
+# On CPU a parallel loop costs ~0.1 ms to dispatch (thread-pool wake-ups, measured on a
+# 2-core VM); below these particle counts one thread is faster: for the force pass and the
+# integrator, and for the memory-bound neighbour sort.
+SERIAL_BELOW = 6000
+SERIAL_SORT_BELOW = 60000
+
+
+class SolverBase:
+    """A 2-D tank of particles moved by `motion`, on one Taichi arch and precision.
+
+    A scheme's constructor calls `_set_up` (with the cells' skin and the scalars it keeps
+    per particle), then builds its passes and an `Integrator` (`self.integrator`: boundary
+    motion and exclusions), then calls `_ready`.
+    """
+
+    extra_state: tuple[str, ...] = ()  # per-particle scalars the scheme keeps across sorts
+
+    def _set_up(self, settings: Settings, arch: str, precision: str, parallel: bool | None,
+                motion: Motion | None, skin: float) -> None:
+        backend.init(arch, precision)
+        arch, precision = backend.current()  # what `gpu` became, and f32 where its Vulkan has no f64
+        archs.check_models(arch, precision, settings.values)
+        self.real = backend.real()
+        self.settings = settings
+        self._initial_values = dict(settings.values)  # what `restart` returns to
+        self.arch, self.precision = arch, precision
+        self._motion_given = motion is not None
+        self.motion = motion or motion_from_settings(settings)
+        self.initial = build_particles(settings)
+        self.particles = Particles(self.initial, self.real, shift=self.motion.position(0.0), extra=self.extra_state)
+        cpu, n = arch == "cpu", self.particles.n
+        self._serial = cpu and n < SERIAL_BELOW if parallel is None else not parallel
+        serial_sort = cpu and n < SERIAL_SORT_BELOW if parallel is None else not parallel
+        period = self.initial.length if settings["domain.periodic_x"] else 0.0
+        self.skin = 0.0 if period else skin  # a periodic x wraps positions, which old cells would not follow
+        self.grid = Grid(self.particles, *self._domain_box(), cell_size=2.0 * settings.h + self.skin,
+                         stable=cpu, serial=serial_sort, period_x=period)
+        self.sorts = 0  # neighbour sorts so far
+        self.models = Models.from_settings(settings)
+        self.prm = RuntimeParams(self.real)
+        self.set_runtime_params()
+
+    def _ready(self) -> None:
+        """The probes, the clock, the boundary in place, and the state `restart` returns to."""
+        s = self.settings
+        self.probes = ProbeSet(self.particles, self.grid, self.prm, s.probes, s["tank.height"], s.dp,
+                               self.initial.still_level, self.real, self._serial)
+        self.t = 0.0
+        self.steps = 0
+        self.dt = 0.0
+        self.dt_floor_steps = 0
+        self.excluded = [0] * len(Integrator.CAUSES)
+        self.status, self.reason = "ok", ""
+        self.integrator.place_boundary(self.motion.position(0.0), self.motion.velocity(0.0))
+        self._initial_state, self._initial_skin = self.save_state(), self.skin
+
+    def _restart_common(self) -> None:
+        """`restart`'s part every scheme shares: settings, motion, models, numbers, state."""
+        self.settings.values = dict(self._initial_values)
+        if not self._motion_given:
+            self.motion = motion_from_settings(self.settings)
+        self.models = Models.from_settings(self.settings)
+        self.set_runtime_params()
+        self.load_state(self._initial_state)
+        self.sorts = 0
+        self.skin = self._initial_skin
+
+    def _domain_box(self):
+        s = self.settings
+        wall = s["boundary.layers"] * s.dp
+        margin = 2.0 * s.h
+        s_min, s_max = self.motion.extent(s["time.t_end"])
+        top = s["tank.height"] + wall + margin
+        if not s["tank.lid"]:
+            top += s["domain.margin_top"] * s["tank.height"]
+        lo = (-wall + s_min - margin, -wall - margin)
+        hi = (s["tank.length"] + wall + s_max + margin, top)
+        return lo, hi
+
+    def set_runtime_params(self) -> None:
+        """Copy the numeric settings into the kernels' 0-D fields (no recompile)."""
+        s = self.settings
+        h = s.h
+        self.prm.set(h=h, m=self.particle_mass(), rho0=s["physics.rho0"], c0=s.c0,
+                     gamma=s["physics.gamma"], g=s["physics.gravity"], g_x=s["physics.body_force_x"],
+                     alpha=s["physics.alpha"],
+                     alpha_bound=s["physics.visco_bound_factor"], nu=s["physics.nu"], delta=s["physics.delta"],
+                     eta2=0.01 * h * h, rho_min=s["domain.rho_min"], rho_max=s["domain.rho_max"],
+                     cs=s["physics.cs"], ci=s["physics.ci"], sps_delta=turbulence.sps_delta(s.dp))
+        self.dt_min = s["time.coefdtmin"] * h / s.c0
+
+    def particle_mass(self) -> float:
+        """The mass of a particle: rho0 dx dz, the lattice cell's (scene.InitialParticles.mass)."""
+        return self.initial.mass(self.settings["physics.rho0"])
+
+    def set_number(self, name: str, value: float) -> None:
+        """Change a runtime number (alpha, delta, ...) between steps; nothing recompiles."""
+        self.prm.set(**{name: value})
+        self._forces_fresh = False
+
+    # -- the run's status -----------------------------------------------------
+    def _exclusions_allowed(self) -> bool:
+        new = self.integrator.new_exclusions()
+        self.excluded = [a + b for a, b in zip(self.excluded, new)]
+        limit = self.settings["domain.excluded_max"] * self.particles.n_fluid
+        if sum(self.excluded) <= limit:
+            return True
+        causes = ", ".join(f"{n} {c}" for n, c in zip(self.excluded, Integrator.CAUSES) if n)
+        self._fail(f"{sum(self.excluded)} fluid particles excluded ({causes}), "
+                   f"more than domain.excluded_max = {self.settings['domain.excluded_max']:g}", self.steps + 1)
+        return False
+
+    def _fail(self, reason: str, step: int | None = None) -> bool:
+        """Mark the run unstable; the state stays the last good one (step `self.steps`, time `self.t`)."""
+        self.status = "unstable"
+        self.reason = f"{reason} in step {self.steps + 1 if step is None else step}, from t = {self.t:.6g} s"
+        return False
+
+    # -- measuring ----------------------------------------------------------
+    def tank_x(self) -> float:
+        return self.motion.position(self.t)
+
+    def save_state(self) -> dict:
+        return {"particles": self.particles.snapshot(), "t": self.t, "steps": self.steps, "dt": self.dt,
+                "dt_floor_steps": self.dt_floor_steps, "excluded": list(self.excluded),
+                "status": self.status, "reason": self.reason}
+
+    def load_state(self, saved: dict) -> None:
+        self.particles.restore(saved["particles"])
+        for key in ("t", "steps", "dt", "dt_floor_steps", "status", "reason"):
+            setattr(self, key, saved[key])
+        self.excluded = list(saved["excluded"])
+        self._forces_fresh = False
+
+    def warm_up(self) -> None:
+        """Compile every kernel by taking a step, then one more with `advance`, and measuring;
+        then restore the state."""
+        saved = self.save_state()
+        self.step()
+        self.advance(max_steps=1)
+        self.measure()
+        self.load_state(saved)
+
+    # -- figures ------------------------------------------------------------
+    @property
+    def n_particles(self) -> int:
+        return self.particles.n
+
+    def density_error(self) -> float:
+        """max |rho / rho0 - 1| of the fluid now."""
+        return float(self.integrator.density_error())
+
+    def active_fluid(self) -> int:
+        return self.particles.n_fluid - sum(self.excluded)
+
+    def bytes_per_particle(self) -> float:
+        extra = self.grid.bytes() + 8 * 3 * self.probes.n_points + self._scheme_bytes()
+        return self.particles.bytes_per_particle() + extra / self.particles.n
+
+    def snapshot_fields(self) -> dict[str, np.ndarray]:
+        """Particle arrays in id order for a snapshot (pressure as of the last evaluation)."""
+        d = self.particles.state.to_numpy()
+        order = np.argsort(d["pid"])
+        p = self.particles.p.to_numpy()[order]
+        return {"x": d["x"][order], "v": d["v"][order], "rho": d["rho"][order], "p": p,
+                "kind": d["kind"][order].astype(np.int8), "id": d["pid"][order].astype(np.int32)}
+
+    def fluid_state(self) -> dict[str, np.ndarray]:
+        """Fluid particles by id: x, v, rho, kind (for tests and analysis)."""
+        d = self.particles.by_id()
+        keep = d["pid"] >= self.particles.n_boundary
+        return {k: a[keep] for k, a in d.items()}
+
+
+def new_solver(settings: Settings, arch: str = "cpu", precision: str = "f64", **options) -> SolverBase:
+    """The solver of the scene's `time.scheme`, with `options` as its constructor takes them."""
+    if settings["time.scheme"] == Scheme.DFSPH:
+        from .dfsph.solver import DfsphSolver
+
+        return DfsphSolver(settings, arch, precision, **options)
+    from .solver import Solver
+
+    return Solver(settings, arch, precision, **options)
