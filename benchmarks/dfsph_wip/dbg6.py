@@ -4,7 +4,7 @@ from tisph.solver_base import new_solver
 args=dict(a.split("=") for a in sys.argv[1:])
 over={"resolution.dp": 0.02, "time.scheme": "dfsph", "motion.amplitude":0.0, "physics.alpha":float(args.get("alpha",0)),
       "dfsph.density_tolerance":float(args.get("tol",1e-3)), "dfsph.divergence_tolerance":float(args.get("tolv",1e-2)), "dfsph.max_iterations":int(args.get("cap",100)),
-      "dfsph.dt_max":float(args.get("dt",5e-3))}
+      "dfsph.dt_max":float(args.get("dt",5e-3)), "physics.visco_bound_factor": float(args.get("vbf", 0.0))}
 s=load_settings("scenes/sloshing_v1.toml", over)
 sol=new_solver(s)
 if args.get("warm","1")=="0":

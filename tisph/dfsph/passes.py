@@ -41,6 +41,7 @@ from ..scene import FLUID
 
 MAX_NEIGHBOURS = 40  # partners within 2h: ~21 at rest (Wendland, h = 1.3 dp)
 RELAXATION = 0.5  # of the Jacobi updates (IISPH's omega, Ihmsen et al. 2014)
+SURFACE_DENSITY = 0.99  # below this fraction of rho0 a particle is at the free surface (no divergence solve)
 
 
 @ti.data_oriented
@@ -57,6 +58,7 @@ class PressurePasses:
         self.alpha = ti.field(real, n)
         self.v_max = ti.field(real, ())
         self.acc_max = ti.field(real, ())
+        self.worst = ti.field(real, ())  # the largest error of the last `residual`, over rho0
         self.tau = None  # T = tau / rho, allocated with a turbulence model
 
     def allocate_for(self, models) -> None:
@@ -214,6 +216,7 @@ class PressurePasses:
         ps = self.ps
         m, rho0 = self.prm.m[None], self.prm.rho0[None]
         total = 0.0
+        self.worst[None] = 0.0
         ti.loop_config(serialize=self.serial)
         for a in range(ps.n):
             if ps.state.kind[a] == FLUID:
@@ -227,12 +230,15 @@ class PressurePasses:
                     excess, per = rho_a + dt * rate - rho0, alpha / (dt * dt)
                 weight = 1.0 if excess > 0.0 else RELAXATION  # a release is relaxed
                 change = ti.max(kappa[a] + weight * excess * per, 0.0) - kappa[a]
-                if ti.static(divergence):
-                    if rho_a < rho0:  # the free surface, whose neighbourhood may open
-                        change = -kappa[a]
+                if ti.static(divergence):  # Bender & Koschier's one-sided update, none at the free surface
+                    change = ti.max(excess, 0.0) * per
+                    if rho_a < SURFACE_DENSITY * rho0:
+                        change = 0.0
                 ps.drho[a] = change
                 if per > 0.0:
-                    total += ti.abs(change) / (weight * per)
+                    error = ti.abs(change) / (weight * per)
+                    total += error
+                    ti.atomic_max(self.worst[None], error / rho0)
         return total / (ti.max(n_active, 1) * rho0)
 
     @ti.kernel

@@ -34,6 +34,7 @@ from .passes import PressurePasses
 STEPS_PER_ADVANCE = 64  # `advance`'s default step count, as WCSPH's launch
 FORCING_STEPS = 100  # at least this many steps a period of the tank's motion
 SOLVES = ("density", "divergence")
+WORST = 10.0  # a solve also goes on while one particle's error is above this many tolerances
 TANK_DT = 1e-5  # s: the tank's acceleration as a central difference of its velocity
 
 
@@ -79,6 +80,9 @@ class DfsphSolver(SolverBase):
                  parallel: bool | None = None, motion: Motion | None = None, symmetric: bool | None = None):
         """As `Solver`'s; `symmetric` has no meaning here (one gather over the list)."""
         self._set_up(settings, arch, precision, parallel, motion, skin=0.0)
+        ini = self.initial  # before any sort, the state is in id order: the first warm start is hydrostatic
+        depth = np.where(ini.kind == FLUID, np.clip(ini.still_level - ini.x[:, 1], 0.0, None), 0.0)
+        self.particles.state.kappa.from_numpy((settings["physics.gravity"] * depth).astype(self.particles.np_real))
         self.passes = PressurePasses(self.particles, self.grid, self.prm, self.real, self._serial)
         self.passes.allocate_for(self.models)
         tank = (self.initial.length, self.initial.height, self.initial.dx, self.initial.dz, settings["tank.lid"])
@@ -146,7 +150,7 @@ class DfsphSolver(SolverBase):
         """Iterate one solve to its tolerance; False if it hit the iteration cap far from it."""
         p, n_active, cap = self.passes, self.active_fluid(), self.settings["dfsph.max_iterations"]
         error, done = p.residual(dt, kappa, divergence, n_active), 0
-        while (error > tolerance or done < least) and done < cap:
+        while (error > tolerance or (not divergence and p.worst[None] > WORST * tolerance) or done < least) and done < cap:
             p.push(scale, kappa)
             error = p.residual(dt, kappa, divergence, n_active)
             done += 1
