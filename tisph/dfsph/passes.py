@@ -37,6 +37,7 @@ import taichi as ti
 
 from ..forces.params import C, pair_constants
 from ..models import Viscosity, boundary, kernels, turbulence, viscosity
+from ..particles import EXCLUDED
 from ..scene import FLUID
 
 MAX_NEIGHBOURS = 40  # partners within 2h: ~21 at rest (Wendland, h = 1.3 dp)
@@ -92,7 +93,8 @@ class PressurePasses:
         for a in range(ps.n):
             ca, n_a = ps.cell[a], 0
             ps.drho[a] = 0.0
-            if ps.state.kind[a] == FLUID and ca != grid.out:
+            kind_a = ps.state.kind[a]
+            if kind_a != EXCLUDED and ca != grid.out:  # walls too: they take part in the solves
                 xa = ps.state.x[a]
                 rho, grad_sum, sq = m * w0, ti.Vector([0.0, 0.0]), 0.0
                 ix, iz = ca % grid.ncx, ca // grid.ncx
@@ -107,22 +109,25 @@ class PressurePasses:
                             rho += m * kernels.w(models.kernel, dist, h)
                             g = m * f * r
                             grad_sum += g
-                            if ps.state.kind[b] == FLUID:
+                            fluid_b = ps.state.kind[b] == FLUID
+                            if fluid_b:
                                 sq += g.dot(g)
-                            if n_a < self.max_neighbours:
-                                self.partner[a, n_a] = b
-                                self.factor[a, n_a] = f
-                            n_a += 1
+                            if fluid_b or kind_a == FLUID:  # a wall's wall partners move with it: unlisted
+                                if n_a < self.max_neighbours:
+                                    self.partner[a, n_a] = b
+                                    self.factor[a, n_a] = f
+                                n_a += 1
                 if n_a > self.max_neighbours:
                     overflow += 1
                     n_a = self.max_neighbours
-                denominator = grad_sum.dot(grad_sum) + sq
+                denominator = sq  # a wall does not move: only its partners answer its stiffness
+                if kind_a == FLUID:
+                    denominator += grad_sum.dot(grad_sum)
                 self.alpha[a] = rho / denominator if denominator > tiny else 0.0
                 ps.state.rho[a] = rho
                 ps.inv_rho[a] = 1.0 / rho
                 ps.p[a] = rho * ps.state.kappa[a]
-            elif ps.state.kind[a] != FLUID:
-                ps.state.rho[a] = rho0
+            else:
                 ps.inv_rho[a] = 1.0 / rho0
                 ps.p[a] = 0.0
             self.count[a] = n_a
@@ -157,7 +162,6 @@ class PressurePasses:
         consts = pair_constants(self.prm, models)
         h, m, eta2, c0 = consts[C.H], consts[C.M], consts[C.ETA2], consts[C.C0]
         body = ti.Vector([self.prm.g_x[None], -self.prm.g[None]])
-        felt = body - ti.Vector([tank_a, 0.0])  # gravity as the fluid at rest in the tank feels it
         self.v_max[None] = 0.0
         self.acc_max[None] = 0.0
         ti.loop_config(serialize=self.serial)
@@ -168,7 +172,6 @@ class PressurePasses:
                 if ti.static(models.turbulent):
                     tau_a = self.tau[a] * ps.inv_rho[a]
                 acc = body
-                k_last = ps.state.kappa[a]  # p / rho of the last solve
                 for j in range(self.count[a]):
                     b, f = self.partner[a, j], self.factor[a, j]
                     r = self._separation(xa, b)
@@ -185,9 +188,6 @@ class PressurePasses:
                         acc += viscosity.laminar(m, consts[C.NU], wall_factor, r2, f, inv_r2, inv_rho_sum, dv)
                     if ti.static(models.turbulent):  # walls carry T = 0
                         acc += turbulence.momentum(m, f, tau_a, self.tau[b] * ps.inv_rho[b], r)
-                    if ps.state.kind[b] != FLUID:  # the wall's pressure beyond a's own (see the module)
-                        beyond = ti.max(-felt.dot(r), -k_last)  # (p_w - p_a) / rho, with p_w >= 0
-                        acc -= (m * beyond * ps.inv_rho[b] * f) * r
                 ps.acc[a] = acc
                 ti.atomic_max(self.v_max[None], va.norm())
                 ti.atomic_max(self.acc_max[None], acc.norm())
@@ -202,9 +202,11 @@ class PressurePasses:
         for a in range(ps.n):
             if ti.static(accelerate):
                 ps.state.x_n[a], ps.state.v_n[a], ps.state.rho_n[a] = ps.state.x[a], ps.state.v[a], ps.state.rho[a]
-            if ps.state.kind[a] == FLUID:
+            kind = ps.state.kind[a]
+            if kind != EXCLUDED:
                 if ti.static(accelerate):
-                    ps.state.v[a] += dt * ps.acc[a]
+                    if kind == FLUID:
+                        ps.state.v[a] += dt * ps.acc[a]
                 ps.drho[a] = warm * kappa[a]
                 kappa[a] = 0.0
 
@@ -219,7 +221,8 @@ class PressurePasses:
         self.worst[None] = 0.0
         ti.loop_config(serialize=self.serial)
         for a in range(ps.n):
-            if ps.state.kind[a] == FLUID:
+            kind = ps.state.kind[a]
+            if kind != EXCLUDED:
                 xa, va, rho_a, alpha = ps.state.x[a], ps.state.v[a], ps.state.rho[a], self.alpha[a]
                 rate = 0.0
                 for j in range(self.count[a]):
@@ -228,16 +231,18 @@ class PressurePasses:
                 excess, per = rate, alpha  # stiffness per unit of D rho / Dt, or of rho
                 if ti.static(not divergence):
                     excess, per = rho_a + dt * rate - rho0, alpha / (dt * dt)
-                weight = 1.0 if excess > 0.0 else RELAXATION  # a release is relaxed
+                weight = 1.0 if excess > 0.0 and kind == FLUID else RELAXATION  # a release, and a wall, relaxed
                 change = ti.max(kappa[a] + weight * excess * per, 0.0) - kappa[a]
                 if ti.static(divergence):  # Bender & Koschier's one-sided update, none at the free surface
-                    change = ti.max(excess, 0.0) * per
+                    change = ti.max(excess, 0.0) * per * (1.0 if kind == FLUID else RELAXATION)
                     if rho_a < SURFACE_DENSITY * rho0:
                         change = 0.0
                 ps.drho[a] = change
                 if per > 0.0:
-                    error = ti.abs(change) / (weight * per)
-                    total += error
+                    error = ti.abs(change) / ((1.0 if kind == FLUID else RELAXATION) * per) if ti.static(
+                        divergence) else ti.abs(change) / (weight * per)
+                    if kind == FLUID:
+                        total += error
                     ti.atomic_max(self.worst[None], error / rho0)
         return total / (ti.max(n_active, 1) * rho0)
 
@@ -249,16 +254,15 @@ class PressurePasses:
         m = self.prm.m[None]
         ti.loop_config(serialize=self.serial)
         for a in range(ps.n):
-            if ps.state.kind[a] == FLUID:
+            kind = ps.state.kind[a]
+            if kind == FLUID:
                 xa, k_a = ps.state.x[a], ps.drho[a] * ps.inv_rho[a]
                 dv = ti.Vector([0.0, 0.0])
                 for j in range(self.count[a]):
                     b = self.partner[a, j]
-                    k_b = k_a  # a wall mirrors a's pressure
-                    if ps.state.kind[b] == FLUID:
-                        k_b = ps.drho[b] * ps.inv_rho[b]
-                    dv += (m * self.factor[a, j] * (k_a + k_b)) * self._separation(xa, b)
+                    dv += (m * self.factor[a, j] * (k_a + ps.drho[b] * ps.inv_rho[b])) * self._separation(xa, b)
                 ps.state.v[a] -= scale * dv
+            if kind != EXCLUDED:  # a wall's stiffness acts on the fluid; the wall keeps the tank's motion
                 kappa[a] += ps.drho[a]
 
     @ti.kernel

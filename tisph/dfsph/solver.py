@@ -81,7 +81,7 @@ class DfsphSolver(SolverBase):
         """As `Solver`'s; `symmetric` has no meaning here (one gather over the list)."""
         self._set_up(settings, arch, precision, parallel, motion, skin=0.0)
         ini = self.initial  # before any sort, the state is in id order: the first warm start is hydrostatic
-        depth = np.where(ini.kind == FLUID, np.clip(ini.still_level - ini.x[:, 1], 0.0, None), 0.0)
+        depth = np.clip(ini.still_level - ini.x[:, 1], 0.0, None)  # walls too: they are solved
         self.particles.state.kappa.from_numpy((settings["physics.gravity"] * depth).astype(self.particles.np_real))
         self.passes = PressurePasses(self.particles, self.grid, self.prm, self.real, self._serial)
         self.passes.allocate_for(self.models)
