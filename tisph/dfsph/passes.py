@@ -126,7 +126,6 @@ class PressurePasses:
                 self.alpha[a] = rho / denominator if denominator > tiny else 0.0
                 ps.state.rho[a] = rho
                 ps.inv_rho[a] = 1.0 / rho
-                ps.p[a] = rho * ps.state.kappa[a]
             else:
                 ps.inv_rho[a] = 1.0 / rho0
                 ps.p[a] = 0.0
@@ -264,6 +263,18 @@ class PressurePasses:
                 ps.state.v[a] -= scale * dv
             if kind != EXCLUDED:  # a wall's stiffness acts on the fluid; the wall keeps the tank's motion
                 kappa[a] += ps.drho[a]
+
+    @ti.kernel
+    def pressure(self, dt: float):
+        """p = rho (kappa + kappa^v / dt): the pressure both solves of the last step applied
+        (the divergence stiffness holds dt once more); the probes read it."""
+        ps = self.ps
+        ti.loop_config(serialize=self.serial)
+        for a in range(ps.n):
+            p = 0.0
+            if ps.state.kind[a] != EXCLUDED:
+                p = ps.state.rho[a] * (ps.state.kappa[a] + ps.state.kappa_v[a] / dt)
+            ps.p[a] = p
 
     @ti.kernel
     def max_compression(self) -> float:

@@ -217,6 +217,7 @@ class DfsphSolver(SolverBase):
         """Probe values at the current time; the pressure is that of the last density solve."""
         if not self._fresh:
             self._refresh()
+        self.passes.pressure(self.dt if self.dt > 0.0 else self.settings["dfsph.dt_max"])
         return self.probes.measure(self.models, self.tank_x())
 
     def density_error(self) -> float:
