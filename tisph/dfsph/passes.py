@@ -60,6 +60,7 @@ class PressurePasses:
         self.v_max = ti.field(real, ())
         self.acc_max = ti.field(real, ())
         self.worst = ti.field(real, ())  # the largest error of the last `residual`, over rho0
+        self.error = ti.field(real, ())  # the mean error a `solve` ended with
         self.tau = None  # T = tau / rho, allocated with a turbulence model
 
     def allocate_for(self, models) -> None:
@@ -211,6 +212,11 @@ class PressurePasses:
 
     @ti.kernel
     def residual(self, dt: float, kappa: ti.template(), divergence: ti.template(), n_active: ti.i32) -> float:
+        """`_residual` as a launch of its own."""
+        return self._residual(dt, kappa, divergence, n_active)
+
+    @ti.func
+    def _residual(self, dt, kappa: ti.template(), divergence: ti.template(), n_active):
         """Each fluid particle's change of stiffness into `drho` (see the module); returns the
         mean density error over rho0 that the changes answer, or with `divergence` the mean
         (D rho / Dt) / rho0 in 1/s."""
@@ -247,6 +253,27 @@ class PressurePasses:
 
     @ti.kernel
     def push(self, scale: float, kappa: ti.template()):
+        """`_push` as a launch of its own."""
+        self._push(scale, kappa)
+
+    @ti.kernel
+    def solve(self, dt: float, scale: float, kappa: ti.template(), divergence: ti.template(), n_active: ti.i32,
+              tolerance: float, worst: float, least: ti.i32, cap: ti.i32) -> ti.i32:
+        """A whole solve in one launch (on one thread: the loops inside a while run serially):
+        iterate `_push` and `_residual` until the mean error is within `tolerance` and the
+        largest within `worst`, `least` iterations at least, `cap` at most; returns the
+        iterations, and leaves the last mean error in `error`."""
+        error = self._residual(dt, kappa, divergence, n_active)
+        done = 0
+        while (error > tolerance or self.worst[None] > worst or done < least) and done < cap:
+            self._push(scale, kappa)
+            error = self._residual(dt, kappa, divergence, n_active)
+            done += 1
+        self.error[None] = error
+        return done
+
+    @ti.func
+    def _push(self, scale, kappa: ti.template()):
         """v_a -= scale sum_b m (k_a / rho_a + k_b / rho_b) grad W_ab with k = `drho` (a wall
         partner mirrors k_a), and add k to `kappa`."""
         ps = self.ps

@@ -149,11 +149,16 @@ class DfsphSolver(SolverBase):
                least: int) -> bool:
         """Iterate one solve to its tolerance; False if it hit the iteration cap far from it."""
         p, n_active, cap = self.passes, self.active_fluid(), self.settings["dfsph.max_iterations"]
-        error, done = p.residual(dt, kappa, divergence, n_active), 0
-        while (error > tolerance or (not divergence and p.worst[None] > WORST * tolerance) or done < least) and done < cap:
-            p.push(scale, kappa)
-            error = p.residual(dt, kappa, divergence, n_active)
-            done += 1
+        worst = 1e30 if divergence else WORST * tolerance
+        if self._serial:  # one launch: at small n the launches cost more than the passes
+            done = p.solve(dt, scale, kappa, divergence, n_active, tolerance, worst, least, cap)
+            error = float(p.error[None])
+        else:
+            error, done = p.residual(dt, kappa, divergence, n_active), 0
+            while (error > tolerance or p.worst[None] > worst or done < least) and done < cap:
+                p.push(scale, kappa)
+                error = p.residual(dt, kappa, divergence, n_active)
+                done += 1
         counts = self.iterations[name]
         counts[0], counts[1], counts[2] = counts[0] + 1, counts[1] + done, max(counts[2], done)
         self.last_error[name] = error
