@@ -48,11 +48,15 @@ class PhaseTimer:
         self.sync = sync
         self.seconds = {p: 0.0 for p in PHASES[:-1]}
         integ = solver.integrator
-        self.targets = [(solver.grid, "sort", "neighbour_search"),
-                        (solver.interaction, "evaluate", "forces"),
-                        (solver, "cfl_time_step", "time_step")]
+        self.targets = [(solver.grid, "sort", "neighbour_search")]
+        if hasattr(solver, "interaction"):  # WCSPH
+            self.targets += [(solver.interaction, "evaluate", "forces"), (solver, "cfl_time_step", "time_step")]
+        else:  # DFSPH: the neighbour list, the non-pressure pass and the solves
+            self.targets += [(solver.passes, name, "forces") for name in
+                             ("neighbours", "stress", "non_pressure", "begin", "residual", "push", "solve")]
+            self.targets += [(solver, "flow_time_step", "time_step")]
         self.targets += [(integ, name, "integration") for name in
-                         ("predictor", "corrector", "step", "new_exclusions", "back_to_level_n")
+                         ("predictor", "corrector", "step", "drift", "new_exclusions", "back_to_level_n")
                          if hasattr(integ, name)]
 
     def _wrap(self, fn, phase):
@@ -126,12 +130,12 @@ def bench_one(scene: str, dp: float, steps: int, arch: str = "cpu", precision: s
 
     from . import backend
     from .snapshots import SnapshotWriter
-    from .solver import Solver
+    from .solver_base import new_solver
 
     backend.init(arch, precision)
     s = load_settings(scene, {**(overrides or {}), "resolution.dp": dp})
     t0 = time.perf_counter()
-    solver = Solver(s, arch=arch, precision=precision)
+    solver = new_solver(s, arch=arch, precision=precision)
     setup_s = time.perf_counter() - t0
     t0 = time.perf_counter()
     solver.warm_up()
@@ -165,6 +169,7 @@ def bench_one(scene: str, dp: float, steps: int, arch: str = "cpu", precision: s
     return {
         "scene": s["scene.name"], "scene_file": str(scene), "arch": arch, "precision": precision, "dp": dp,
         "particles": n, "particles_fluid": solver.particles.n_fluid, "steps": taken, "dt_mean": dt,
+        "scheme": s["time.scheme"], "sim_s_per_wall_s": sim / step_s,
         "setup_s": setup_s, "compile_s": compile_s, "step_ms": 1e3 * step_s / taken,
         "particle_steps_per_s": n * taken / step_s, "sorts_per_step": sorts / taken,
         "step_ms_one_by_one": 1e3 * single_s / single_taken, "launches_per_step": launches.n / taken,

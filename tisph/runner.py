@@ -28,7 +28,7 @@ from .config import Probe, Settings
 from .files import source_hash, write_atomic
 from .snapshots import (CHECKPOINT, SNAPSHOTS, XDMF, SnapshotError, SnapshotWriter, load_checkpoint,
                         save_checkpoint)
-from .solver import Solver
+from .solver_base import new_solver
 
 RUN_FILES = ("probes.csv", "summary.json", SNAPSHOTS, CHECKPOINT)
 EPS = 1e-12
@@ -124,7 +124,7 @@ class Run:
             for name in RUN_FILES + (XDMF,):
                 (self.out_dir / name).unlink(missing_ok=True)
         t0 = time.perf_counter()
-        solver = self.solver = Solver(s, arch=self.arch, precision=self.precision)
+        solver = self.solver = new_solver(s, arch=self.arch, precision=self.precision)
         setup_s = time.perf_counter() - t0
         t0 = time.perf_counter()
         solver.warm_up()
@@ -152,7 +152,8 @@ class Run:
                     if not solver.advance(self._next_event(book, frames, t_end)):
                         break
                     o0 = time.perf_counter()
-                    if solver.t >= book["next_output"] - EPS or solver.t >= t_end - EPS * t_end:
+                    end = solver.t >= t_end - EPS * t_end and solver.t > book.get("last_output_t", -1.0) + EPS
+                    if solver.t >= book["next_output"] - EPS or end:  # (DFSPH can arrive at t_end twice)
                         self._output(csv, snaps, book, snapshot=snaps is not None
                                      and solver.t >= book["next_snapshot"] - EPS)
                     if book["checkpoint_every"] > 0 and solver.t >= book["next_checkpoint"] - EPS:
@@ -231,6 +232,7 @@ class Run:
         csv.write(",".join(f"{v:.9g}" for v in values) + "\n")
         csv.flush()
         book["rows"] += 1
+        book["last_output_t"] = solver.t
         book["max_density_error"] = max(book.get("max_density_error", 0.0), solver.density_error())
         book["next_output"] = _next_multiple(solver.t, self.settings["output.interval"])
         if snapshot:
@@ -264,9 +266,11 @@ class Run:
             "still_level": solver.initial.still_level,
             "tank_length": solver.initial.length, "tank_height": solver.initial.height,
             "resumed": self.resume_state is not None,
+            "scheme": s["time.scheme"],
             "models": {k.split(".", 1)[1]: s[k] for k in
                        ("physics.kernel", "physics.eos", "physics.viscosity", "physics.turbulence",
                         "physics.density_diffusion", "time.integrator")},
+            **({"dfsph": solver.figures()} if hasattr(solver, "figures") else {}),
             "settings": s.values,
         }
 

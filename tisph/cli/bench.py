@@ -64,7 +64,8 @@ def command(args) -> int:
 
 def format_result(r: dict) -> str:
     share = "  ".join(f"{k.replace('neighbour_search', 'search')} {100 * v:.0f}%" for k, v in r["phase_share"].items())
-    return (f"dp={r['dp']:g}: {r['particles']} particles, {r['particle_steps_per_s'] / 1e6:.2f} M particle-steps/s "
+    return (f"dp={r['dp']:g} ({r['scheme']}): {r['particles']} particles, {r['particle_steps_per_s'] / 1e6:.2f} M "
+            f"particle-steps/s, {r['sim_s_per_wall_s']:.3g} simulated s per wall s "
             f"({r['step_ms']:.2f} ms/step, one by one {r['step_ms_one_by_one']:.2f}; dt {r['dt_mean']:.2e} s, "
             f"{r['sorts_per_step']:.2f} sorts/step, {r['launches_per_step']:.2f} launches/step against "
             f"{r['launches_per_step_one_by_one']:.2f}), "

@@ -42,6 +42,7 @@ from ..scene import FLUID
 
 MAX_NEIGHBOURS = 40  # partners within 2h: ~21 at rest (Wendland, h = 1.3 dp)
 RELAXATION = 0.5  # of the Jacobi updates (IISPH's omega, Ihmsen et al. 2014)
+FLUID_WEIGHT = 0.7  # of a fluid particle's push (Bender & Koschier: 1; diverged at dp 0.008)
 SURFACE_DENSITY = 0.99  # below this fraction of rho0 a particle is at the free surface (no divergence solve)
 
 
@@ -236,7 +237,7 @@ class PressurePasses:
                 excess, per = rate, alpha  # stiffness per unit of D rho / Dt, or of rho
                 if ti.static(not divergence):
                     excess, per = rho_a + dt * rate - rho0, alpha / (dt * dt)
-                weight = 1.0 if excess > 0.0 and kind == FLUID else RELAXATION  # a release, and a wall, relaxed
+                weight = FLUID_WEIGHT if excess > 0.0 and kind == FLUID else RELAXATION  # a release, and a wall, relaxed
                 change = ti.max(kappa[a] + weight * excess * per, 0.0) - kappa[a]
                 if ti.static(divergence):  # Bender & Koschier's one-sided update, none at the free surface
                     change = ti.max(excess, 0.0) * per * (1.0 if kind == FLUID else RELAXATION)

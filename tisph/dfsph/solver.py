@@ -122,6 +122,12 @@ class DfsphSolver(SolverBase):
         self.models = Models.from_settings(self.settings)
         self.passes.allocate_for(self.models)
 
+    def set_integrator(self, name: str) -> None:
+        """Record `time.integrator`; DFSPH has one integration of its own (the step above)."""
+        from ..config import PARAM_BY_KEY
+
+        self.settings.values = {**self.settings.values, "time.integrator": PARAM_BY_KEY["time.integrator"].check(name, "")}
+
     # -- stepping -----------------------------------------------------------
     def _refresh(self) -> bool:
         """Sort, then list, sum the density and the factor; False (and the run failed) on overflow."""
@@ -169,8 +175,8 @@ class DfsphSolver(SolverBase):
         return True
 
     def step(self, t_stop: float = math.inf) -> bool:
-        """One DFSPH step (the module docstring), shortened to land on `t_stop` if it is near;
-        False once the run is unstable."""
+        """One DFSPH step (the module docstring), shortened to land on `t_stop` if it is near
+        (the last two steps before it share what is left); False once the run is unstable."""
         if self.status != "ok":
             return False
         if not self._fresh and not self._refresh():
@@ -181,9 +187,12 @@ class DfsphSolver(SolverBase):
         p.non_pressure(self.models, (motion.velocity(t + TANK_DT) - motion.velocity(t - TANK_DT)) / (2 * TANK_DT))
         dt = self.flow_time_step()
         left = t_stop - t
-        if 1e-3 * dt < left <= dt:
+        if 0.0 < left <= 1e-3 * dt:  # a remainder of round-off: the clock arrives, nothing moves
+            self.t = t_stop  # (a step that short would turn the residual density error into speed)
+            return True
+        if 0.0 < left <= dt:
             dt = left
-        elif dt < left < 2.0 * dt:
+        elif 0.0 < left < 2.0 * dt:
             dt = 0.5 * left
         if not math.isfinite(dt) or dt <= 0.0:
             return self._fail("the time step is not finite (the velocities blew up)")

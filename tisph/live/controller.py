@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from ..config import PARAM_BY_KEY, ConfigError, Settings, settings_from_dict
 from ..models import Models
 from ..analysis.linear_sloshing import LinearSloshing
-from ..solver import Solver
+from ..solver_base import new_solver
 from ..stepping.stepper import STEPS_PER_LAUNCH
 from .motion import AdjustableSinusoid
 
@@ -73,7 +73,7 @@ class Controller:
             motion = AdjustableSinusoid(a, settings["motion.period"], MAX_AMPLITUDE_FACTOR * max(a, 0.005))
         self.motion = motion
         self._built_motion = (settings["motion.amplitude"], settings["motion.period"])
-        self.solver = Solver(settings, self.arch, self.precision, motion=motion)
+        self.solver = new_solver(settings, self.arch, self.precision, motion=motion)
         self._start = self.solver.save_state()
         self._compiled.add(self.solver.models)
         self.series_t: list[float] = []

@@ -51,10 +51,10 @@ def state_of(source: Source, at: float, arch: str, precision: str, progress_stre
         return FlowState.from_snapshot(file_attrs, snap_attrs, arrays, h5)
     from ..motion import motion_from_settings
     from ..runner import EPS, Progress
-    from ..solver import Solver
+    from ..solver_base import new_solver
 
     motion_from_settings(source.settings)  # a bad motion file is an input error: before the solver is built
-    solver = Solver(source.settings, arch=arch, precision=precision)
+    solver = new_solver(source.settings, arch=arch, precision=precision)
     progress = Progress(at, progress_stream)
     while solver.t < at - EPS * max(at, 1.0):
         if not solver.step():
