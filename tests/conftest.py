@@ -54,14 +54,14 @@ _SHARED = {}
 
 
 def shared_solver(settings, **options):
-    """A `Solver(settings, **options)`, built once per session for settings that differ only
-    in what a restart may change (`Solver.can_restart_as`: numbers, models, the integrator,
-    t_end), and `restart`ed as a new solver of these settings for every later caller:
+    """A `new_solver(settings, **options)` (the scheme of `time.scheme`), built once per
+    session for settings that differ only in what a restart may change (`can_restart_as`:
+    numbers, models, the integrator, t_end), and `restart`ed as a new solver of these settings for every later caller:
     compiling a solver's kernels costs seconds, its steps here milliseconds.  For tests that
     need a new solver's state, not its identity (`tests/test_restart.py` checks that a
     restarted solver runs as a new one of its settings, to the bit): a second call restarts
     the solver the first returned.  A given `motion` object cannot be shared."""
-    from tisph.solver import RESTART_KEYS, Solver
+    from tisph.solver_base import RESTART_KEYS, new_solver
 
     assert "motion" not in options, "a solver with its own motion object is not shared"
     shape = {k: v for k, v in settings.values.items() if k not in RESTART_KEYS | {"time.t_end"}}
@@ -71,7 +71,7 @@ def shared_solver(settings, **options):
         if solver.can_restart_as(settings):
             solver.restart(settings)
             return solver
-    solver = Solver(settings, **options)
+    solver = new_solver(settings, **options)
     _SHARED[key].append(solver)
     return solver
 
@@ -81,14 +81,14 @@ def shared_run_solvers(monkeypatch):
     """In-process `tisph run`s (tisph.runner) on CPU in f64 take their solver from
     `shared_solver` too, as any test does."""
     from tisph import runner
-    from tisph.solver import Solver
+    from tisph.solver_base import new_solver
 
-    def new_solver(settings, arch="cpu", precision="f64"):
+    def shared_or_new(settings, arch="cpu", precision="f64"):
         if (arch, precision) == backend.current() == ("cpu", "f64"):
             return shared_solver(settings)
-        return Solver(settings, arch=arch, precision=precision)
+        return new_solver(settings, arch=arch, precision=precision)
 
-    monkeypatch.setattr(runner.Run, "new_solver", staticmethod(new_solver))
+    monkeypatch.setattr(runner.Run, "new_solver", staticmethod(shared_or_new))
 
 
 @pytest.fixture
