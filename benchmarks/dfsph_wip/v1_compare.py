@@ -20,7 +20,7 @@ wall = time.perf_counter() - t0
 rows = np.array(rows)
 print(f"dp={dp} {over} sim/wall={sol.t / wall:.3f} steps={sol.steps} dt_mean={sol.t / sol.steps:.2e}",
       {k: round(v, 4) for k, v in sol.figures().items()})
-for ref_dp in ("0.02", "0.008"):
+for ref_dp in ("0.02", "0.008", "0.005"):
     ref = read_columns(f"docs/data/convergence/sloshing_v1/dp_{ref_dp}/probes.csv")
     for k, name in ((1, "eta"), (3, "p_low")):
         e = cv.difference_rms(rows[:, 0], rows[:, k], ref["t"], ref[name], (0, T))

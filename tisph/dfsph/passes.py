@@ -1,37 +1,19 @@
 """DFSPH's neighbour passes (Bender & Koschier 2015, 2017; SPEC section 9).
 
-After each sort, `neighbours` lists every fluid particle's partners within 2h with their
-gradient factors F (grad W_ab = F r_ab), sums the density and the DFSPH factor
+After each sort, `neighbours` lists every particle's partners within 2h with their gradient
+factors F (grad W_ab = F r_ab; a wall particle lists its fluid partners only: its wall
+partners move with it), and sums the density and the diagonal of the pressure system
 
     rho_a   = sum_b m W_ab                       (fluid and wall partners, and a itself)
-    alpha_a = rho_a / (|sum_b m grad W_ab|^2 + sum_{b fluid} |m grad W_ab|^2),
+    alpha_a = rho_a / (|sum_b m grad W_ab|^2 + sum_{b fluid} |m grad W_ab|^2)
 
-and the pressure p_a = rho_a kappa_a of the last density solve.  The other passes visit
-only that list.  Two solves make the velocity field incompressible:
-
-    density solve:    rho*_a = rho_a + dt sum_b m v_ab . grad W_ab,
-                      k_a = max(rho*_a - rho0, 0) alpha_a / dt^2
-    divergence solve: k^v_a = max(D rho_a / Dt, 0) alpha_a          (0 where rho_a < rho0)
-
-and each iteration pushes the velocities, v_a -= s sum_b m (k_a / rho_a + k_b / rho_b) grad W_ab
-(s = dt, or 1 for the divergence stiffness, which holds dt already).  k >= 0: no tension at
-the free surface.  A solve starts from the stiffness the last step's iterations added,
-not from all it applied (as SPlisHSPlasH's DFSPH): with one-sided updates a stiffness
-carried whole could only grow, step after step (it lifted the free surface off).  The
-pressure is p_a = rho_a kappa_p with kappa_p all the density solve applied; kappa is a
-pressure over density, so it does not scale with dt.
-Walls and the baffle are boundary particles on the fluid's lattice, at least 2h thick, so
-each has the fluid particle's mass: Akinci et al. (2012)'s volume 1 / sum_l W_kl over wall
-neighbours alone is made for one-layer walls, and on these gives 1.26 dx dz at a wall face
-and a fluid particle beside it 6.5 % over rest density (Wendland, h = 1.3 dp).  A wall
-particle mirrors the pressure of each fluid particle it meets, plus the hydrostatic
-difference between them (Adami et al. 2012's wall pressure, taken pair by pair):
-p_w = max(p_a + rho (g - a_tank) . (x_w - x_a), 0).  The mirrored part enters the solves
-(k_w = k_a); the difference is known before them (p_a as the last step solved it), and is
-a non-pressure acceleration.  With the
-mirror alone (Akinci's form) a fluid particle beside a side wall felt the vertical pressure
-gradient of its fluid half only, sank, and set off a flow along the walls.  A wall's
-velocity is the tank's, so a moving wall pushes the fluid through v_ab.
+(a wall particle: the second term alone; 0 behind the layer that faces the fluid,
+WALL_SHARE).  The other passes visit only that list: the turbulence stress, the non-pressure
+accelerations, v* = v + dt a, and the pressure p = rho^2 (q + q_v) of the last solves
+(`solve.PressureSolve` holds the solves).  Walls and the baffle are boundary particles on the
+fluid's lattice, at least 2h thick, each of the fluid particle's mass (the lattice mass,
+`solver.lattice_mass`, which makes a full lattice sum to rho0); a wall's velocity is the
+tank's, so a moving wall pushes the fluid through v_ab.
 """
 import taichi as ti
 
@@ -40,10 +22,12 @@ from ..models import Viscosity, boundary, kernels, turbulence, viscosity
 from ..particles import EXCLUDED
 from ..scene import FLUID
 
+# A wall particle is solved only where the fluid gives at least this share of rho0 to its
+# summed density (the layer facing the fluid: ~0.2; the next one, 0.005-0.05): a particle
+# deeper in the wall hardly moves the fluid, and its own density constraint, which the fluid
+# cannot meet, would leave the system without a solution (a null space with a right-hand side).
+WALL_SHARE = 0.1
 MAX_NEIGHBOURS = 40  # partners within 2h: ~21 at rest (Wendland, h = 1.3 dp)
-RELAXATION = 0.5  # of the Jacobi updates (IISPH's omega, Ihmsen et al. 2014)
-FLUID_WEIGHT = 0.7  # of a fluid particle's push (Bender & Koschier: 1; diverged at dp 0.008)
-SURFACE_DENSITY = 0.99  # below this fraction of rho0 a particle is at the free surface (no divergence solve)
 
 
 @ti.data_oriented
@@ -60,8 +44,6 @@ class PressurePasses:
         self.alpha = ti.field(real, n)
         self.v_max = ti.field(real, ())
         self.acc_max = ti.field(real, ())
-        self.worst = ti.field(real, ())  # the largest error of the last `residual`, over rho0
-        self.error = ti.field(real, ())  # the mean error a `solve` ended with
         self.tau = None  # T = tau / rho, allocated with a turbulence model
 
     def allocate_for(self, models) -> None:
@@ -73,7 +55,7 @@ class PressurePasses:
         return [f for f in (self.partner, self.factor, self.count, self.alpha, self.tau) if f is not None]
 
     @ti.func
-    def _separation(self, xa, b):
+    def separation(self, xa, b):
         """x_a - x_b, of the nearest periodic image along a periodic x."""
         r = xa - self.ps.state.x[b]
         if ti.static(self.grid.periodic):
@@ -98,7 +80,7 @@ class PressurePasses:
             kind_a = ps.state.kind[a]
             if kind_a != EXCLUDED and ca != grid.out:  # walls too: they take part in the solves
                 xa = ps.state.x[a]
-                rho, grad_sum, sq = m * w0, ti.Vector([0.0, 0.0]), 0.0
+                rho, grad_sum, sq, share = m * w0, ti.Vector([0.0, 0.0]), 0.0, 0.0
                 ix, iz = ca % grid.ncx, ca // grid.ncx
                 for dz, k in ti.static(ti.ndrange((-1, 2), grid.segments)):
                     b0, b1, shift = grid.row_segment(ix, iz + dz, k)
@@ -108,12 +90,14 @@ class PressurePasses:
                         if r2 < support2 and b != a:
                             dist = ti.sqrt(r2)
                             f = kernels.grad_factor_q(models.kernel, dist * inv_h, a_h2)
-                            rho += m * kernels.w(models.kernel, dist, h)
+                            w = m * kernels.w(models.kernel, dist, h)
+                            rho += w
                             g = m * f * r
                             grad_sum += g
                             fluid_b = ps.state.kind[b] == FLUID
                             if fluid_b:
                                 sq += g.dot(g)
+                                share += w
                             if fluid_b or kind_a == FLUID:  # a wall's wall partners move with it: unlisted
                                 if n_a < self.max_neighbours:
                                     self.partner[a, n_a] = b
@@ -122,9 +106,11 @@ class PressurePasses:
                 if n_a > self.max_neighbours:
                     overflow += 1
                     n_a = self.max_neighbours
-                denominator = sq  # a wall does not move: only its partners answer its stiffness
+                denominator = sq  # a wall does not move: only its partners answer its pressure
                 if kind_a == FLUID:
                     denominator += grad_sum.dot(grad_sum)
+                elif share < WALL_SHARE * rho0:
+                    denominator = 0.0  # a wall particle behind the first layer: not solved (q = 0)
                 self.alpha[a] = rho / denominator if denominator > tiny else 0.0
                 ps.state.rho[a] = rho
                 ps.inv_rho[a] = 1.0 / rho
@@ -148,7 +134,7 @@ class PressurePasses:
                 grad = ti.Matrix.zero(self.real, 2, 2)
                 for j in range(self.count[a]):
                     b = self.partner[a, j]
-                    r = self._separation(xa, b)
+                    r = self.separation(xa, b)
                     grad += (m * ps.inv_rho[b] * self.factor[a, j]) * (ps.state.v[b] - va).outer_product(r)
                 tau = turbulence.stress(models.turbulence, grad, self.prm.cs[None], self.prm.ci[None],
                                         self.prm.sps_delta[None], consts[C.H])
@@ -157,7 +143,7 @@ class PressurePasses:
     @ti.kernel
     def non_pressure(self, models: ti.template(), tank_a: float):
         """Each fluid particle's acceleration from gravity, the viscosity model, the turbulence
-        stress and the walls' hydrostatic pressure, into `acc`; max |v| and max |acc| into
+        stress, into `acc`; max |v| and max |acc| into
         `v_max`, `acc_max`.  `tank_a`: the tank's acceleration d^2 S / dt^2 now."""
         ps = self.ps
         consts = pair_constants(self.prm, models)
@@ -175,7 +161,7 @@ class PressurePasses:
                 acc = body
                 for j in range(self.count[a]):
                     b, f = self.partner[a, j], self.factor[a, j]
-                    r = self._separation(xa, b)
+                    r = self.separation(xa, b)
                     r2 = r.dot(r)
                     dv = va - ps.state.v[b]
                     inv_r2 = 1.0 / (r2 + eta2)
@@ -194,114 +180,27 @@ class PressurePasses:
                 ti.atomic_max(self.acc_max[None], acc.norm())
 
     @ti.kernel
-    def begin(self, dt: float, warm: float, kappa: ti.template(), accelerate: ti.template()):
-        """Set up a solve that starts from `warm` times the stiffness in `kappa` (the last
-        step's), for a `push` to apply and add back.  `accelerate`: first keep level n and
-        take v* = v + dt acc."""
+    def accelerate(self, dt: float):
+        """Keep level n (for `back_to_level_n`), then v* = v + dt acc of the fluid."""
         ps = self.ps
         ti.loop_config(serialize=self.serial)
         for a in range(ps.n):
-            if ti.static(accelerate):
-                ps.state.x_n[a], ps.state.v_n[a], ps.state.rho_n[a] = ps.state.x[a], ps.state.v[a], ps.state.rho[a]
-            kind = ps.state.kind[a]
-            if kind != EXCLUDED:
-                if ti.static(accelerate):
-                    if kind == FLUID:
-                        ps.state.v[a] += dt * ps.acc[a]
-                ps.drho[a] = warm * kappa[a]
-                kappa[a] = 0.0
+            ps.state.x_n[a], ps.state.v_n[a], ps.state.rho_n[a] = ps.state.x[a], ps.state.v[a], ps.state.rho[a]
+            if ps.state.kind[a] == FLUID:
+                ps.state.v[a] += dt * ps.acc[a]
 
     @ti.kernel
-    def residual(self, dt: float, kappa: ti.template(), divergence: ti.template(), n_active: ti.i32) -> float:
-        """`_residual` as a launch of its own."""
-        return self._residual(dt, kappa, divergence, n_active)
-
-    @ti.func
-    def _residual(self, dt, kappa: ti.template(), divergence: ti.template(), n_active):
-        """Each fluid particle's change of stiffness into `drho` (see the module); returns the
-        mean density error over rho0 that the changes answer, or with `divergence` the mean
-        (D rho / Dt) / rho0 in 1/s."""
-        ps = self.ps
-        m, rho0 = self.prm.m[None], self.prm.rho0[None]
-        total = 0.0
-        self.worst[None] = 0.0
-        ti.loop_config(serialize=self.serial)
-        for a in range(ps.n):
-            kind = ps.state.kind[a]
-            if kind != EXCLUDED:
-                xa, va, rho_a, alpha = ps.state.x[a], ps.state.v[a], ps.state.rho[a], self.alpha[a]
-                rate = 0.0
-                for j in range(self.count[a]):
-                    b = self.partner[a, j]
-                    rate += m * self.factor[a, j] * (va - ps.state.v[b]).dot(self._separation(xa, b))
-                excess, per = rate, alpha  # stiffness per unit of D rho / Dt, or of rho
-                if ti.static(not divergence):
-                    excess, per = rho_a + dt * rate - rho0, alpha / (dt * dt)
-                weight = FLUID_WEIGHT if excess > 0.0 and kind == FLUID else RELAXATION  # a release, and a wall, relaxed
-                change = ti.max(kappa[a] + weight * excess * per, 0.0) - kappa[a]
-                if ti.static(divergence):  # Bender & Koschier's one-sided update, none at the free surface
-                    change = ti.max(excess, 0.0) * per * (1.0 if kind == FLUID else RELAXATION)
-                    if rho_a < SURFACE_DENSITY * rho0:
-                        change = 0.0
-                ps.drho[a] = change
-                if per > 0.0:
-                    error = ti.abs(change) / ((1.0 if kind == FLUID else RELAXATION) * per) if ti.static(
-                        divergence) else ti.abs(change) / (weight * per)
-                    if kind == FLUID:
-                        total += error
-                    ti.atomic_max(self.worst[None], error / rho0)
-        return total / (ti.max(n_active, 1) * rho0)
-
-    @ti.kernel
-    def push(self, scale: float, kappa: ti.template()):
-        """`_push` as a launch of its own."""
-        self._push(scale, kappa)
-
-    @ti.kernel
-    def solve(self, dt: float, scale: float, kappa: ti.template(), divergence: ti.template(), n_active: ti.i32,
-              tolerance: float, worst: float, least: ti.i32, cap: ti.i32) -> ti.i32:
-        """A whole solve in one launch (on one thread: the loops inside a while run serially):
-        iterate `_push` and `_residual` until the mean error is within `tolerance` and the
-        largest within `worst`, `least` iterations at least, `cap` at most; returns the
-        iterations, and leaves the last mean error in `error`."""
-        error = self._residual(dt, kappa, divergence, n_active)
-        done = 0
-        while (error > tolerance or self.worst[None] > worst or done < least) and done < cap:
-            self._push(scale, kappa)
-            error = self._residual(dt, kappa, divergence, n_active)
-            done += 1
-        self.error[None] = error
-        return done
-
-    @ti.func
-    def _push(self, scale, kappa: ti.template()):
-        """v_a -= scale sum_b m (k_a / rho_a + k_b / rho_b) grad W_ab with k = `drho` (a wall
-        partner mirrors k_a), and add k to `kappa`."""
-        ps = self.ps
-        m = self.prm.m[None]
-        ti.loop_config(serialize=self.serial)
-        for a in range(ps.n):
-            kind = ps.state.kind[a]
-            if kind == FLUID:
-                xa, k_a = ps.state.x[a], ps.drho[a] * ps.inv_rho[a]
-                dv = ti.Vector([0.0, 0.0])
-                for j in range(self.count[a]):
-                    b = self.partner[a, j]
-                    dv += (m * self.factor[a, j] * (k_a + ps.drho[b] * ps.inv_rho[b])) * self._separation(xa, b)
-                ps.state.v[a] -= scale * dv
-            if kind != EXCLUDED:  # a wall's stiffness acts on the fluid; the wall keeps the tank's motion
-                kappa[a] += ps.drho[a]
-
-    @ti.kernel
-    def pressure(self, dt: float):
-        """p = rho (kappa + kappa^v / dt): the pressure both solves of the last step applied
-        (the divergence stiffness holds dt once more); the probes read it."""
+    def pressure(self, q: ti.template(), q_v: ti.template()):
+        """p = rho^2 (q + q_v): the pressure both solves of the last step applied, which the
+        probes read.  The divergence solve takes back the part of the density solve's push
+        that only moved particles to rho0, so the sum is the quieter (p_low's row-to-row
+        change at dp 0.012 over 0-1.5 s: 207 Pa against 455 Pa for the density solve's alone)."""
         ps = self.ps
         ti.loop_config(serialize=self.serial)
         for a in range(ps.n):
             p = 0.0
             if ps.state.kind[a] != EXCLUDED:
-                p = ps.state.rho[a] * (ps.state.kappa[a] + ps.state.kappa_v[a] / dt)
+                p = ps.state.rho[a] ** 2 * (q[a] + q_v[a])
             ps.p[a] = p
 
     @ti.kernel

@@ -4,19 +4,17 @@ One step (SPEC section 9, the 2015 order), from positions whose cells, list, den
 factor are fresh:
 
 1. the non-pressure accelerations (gravity, viscosity, turbulence) and the time step from
-   the flow (`stepping.rules.flow_time_step`); v* = v + dt a, and the last step's pressure
-   as the density solve's warm start;
-2. the density solve: pushes v* until the predicted mean compression is below
-   `dfsph.density_tolerance` (two iterations at least);
-3. x += dt v*; the walls move with the tank; failed fluid particles are excluded;
+   the flow (`stepping.rules.flow_time_step`); v* = v + dt a;
+2. the density solve (`solve.PressureSolve`, from the last step's pressure): the pressure
+   whose push leaves a predicted mean compression within `dfsph.density_tolerance`;
+3. x += dt v; the walls move with the tank; failed fluid particles are excluded;
 4. a neighbour sort, then the list, density and factor at the new positions;
-5. the divergence solve: pushes v until the mean D rho / Dt is below
-   `dfsph.divergence_tolerance` (one iteration at least; half the last step's as a warm start).
+5. the divergence solve: the pressure whose push leaves a mean D rho / Dt within
+   `dfsph.divergence_tolerance` (from the last step's).
 
 There is no equation of state, so `physics.eos`, `physics.density_diffusion`,
 `time.integrator` and `time.cfl` do not apply; the artificial viscosity uses c0.
 """
-
 import math
 
 import numpy as np
@@ -30,11 +28,17 @@ from ..solver_base import SolverBase
 from ..stepping.integrators import Integrator
 from ..stepping.rules import flow_time_step
 from .passes import PressurePasses
+from .solve import PressureSolve
 
 STEPS_PER_ADVANCE = 64  # `advance`'s default step count, as WCSPH's launch
 FORCING_STEPS = 100  # at least this many steps a period of the tank's motion
 SOLVES = ("density", "divergence")
 WORST = 10.0  # a solve also goes on while one particle's error is above this many tolerances
+# The density solve takes the particles whose pressure came out negative (tension at the free
+# surface) off its set and solves again, this many passes at most; the divergence solve, one
+# pass, keeps its negative pressures (without them, as Bender & Koschier's one-sided update,
+# p_low's error against the dp 0.005 WCSPH run grew from 233 to 1088 Pa at dp 0.02, 0-3 s).
+DENSITY_PASSES = 3
 TANK_DT = 1e-5  # s: the tank's acceleration as a central difference of its velocity
 
 
@@ -74,7 +78,7 @@ def lattice_mass(settings: Settings, dx: float, dz: float) -> float:
 class DfsphSolver(SolverBase):
     """Divergence-free SPH: the same particles, walls, motion, probes and outputs as `Solver`."""
 
-    extra_state = ("kappa", "kappa_v")  # the two solves' stiffness: the next step's warm start
+    extra_state = ("q", "q_v")  # p / rho^2 of the two solves: the next step's warm start
 
     def __init__(self, settings: Settings, arch: str = "cpu", precision: str = "f64",
                  parallel: bool | None = None, motion: Motion | None = None, symmetric: bool | None = None):
@@ -83,6 +87,7 @@ class DfsphSolver(SolverBase):
         self._hydrostatic_warm_start()
         self.passes = PressurePasses(self.particles, self.grid, self.prm, self.real, self._serial)
         self.passes.allocate_for(self.models)
+        self.solver = PressureSolve(self.particles, self.passes, self.prm, self.real, self._serial)
         tank = (self.initial.length, self.initial.height, self.initial.dx, self.initial.dz, settings["tank.lid"])
         self.integrator = Drift(self.particles, self.grid, self.prm, tank, self._serial)
         self._fresh = False  # the cells, list, density and factor belong to the positions
@@ -90,12 +95,13 @@ class DfsphSolver(SolverBase):
         self._ready()
 
     def _hydrostatic_warm_start(self) -> None:
-        """kappa = g depth below the still level, walls too (they are solved): the first step's
-        warm start.  Before any sort the state is in id order, as `initial` is."""
-        ini = self.initial
+        """q = g depth / rho0 below the still level (p = rho0 g depth), walls too (they are
+        solved): the first step's warm start.  Before any sort the state is in id order, as
+        `initial` is."""
+        ini, s = self.initial, self.settings
         depth = np.clip(ini.still_level - ini.x[:, 1], 0.0, None)
-        g = self.settings["physics.gravity"]
-        self.particles.state.kappa.from_numpy((g * depth).astype(self.particles.np_real))
+        q = s["physics.gravity"] * depth / s["physics.rho0"]
+        self.particles.state.q.from_numpy(q.astype(self.particles.np_real))
 
     def _clear_figures(self) -> None:
         self.iterations = {name: [0, 0, 0] for name in SOLVES}  # steps, iterations, most in a step
@@ -160,20 +166,25 @@ class DfsphSolver(SolverBase):
         return float(flow_time_step(s["dfsph.cfl"], s.dp, float(self.passes.v_max[None]),
                                     float(self.passes.acc_max[None]), dt_max))
 
-    def _solve(self, name: str, dt: float, kappa, divergence: bool, scale: float, tolerance: float,
-               least: int) -> bool:
-        """Iterate one solve to its tolerance; False if it hit the iteration cap far from it."""
-        p, n_active, cap = self.passes, self.active_fluid(), self.settings["dfsph.max_iterations"]
-        worst = 1e30 if divergence else WORST * tolerance
+    def _solve(self, name: str, dt: float, q, divergence: bool, tolerance: float) -> bool:
+        """Solve one constraint to its tolerance from the warm start in `q`, then push the fluid
+        (`solve.PressureSolve`); False if it hit the iteration cap far from the tolerance."""
+        solve, cap = self.solver, self.settings["dfsph.max_iterations"]
+        scale = dt if divergence else dt * dt  # the residual's units to those of the tolerance
+        worst, passes = WORST * tolerance, 1 if divergence else DENSITY_PASSES
         if self._serial:  # one launch: at small n the launches cost more than the passes
-            done = p.solve(dt, scale, kappa, divergence, n_active, tolerance, worst, least, cap)
-            error = float(p.error[None])
+            done = solve.solve(dt, q, divergence, scale, tolerance, worst, cap, passes)
+            error = float(solve.error[None])
         else:
-            error, done = p.residual(dt, kappa, divergence, n_active), 0
-            while (error > tolerance or p.worst[None] > worst or done < least) and done < cap:
-                p.push(scale, kappa)
-                error = p.residual(dt, kappa, divergence, n_active)
-                done += 1
+            error, done = solve.begin(dt, q, divergence, scale), 0
+            for left in range(passes - 1, -1, -1):
+                while (error > tolerance or solve.worst[None] > worst) and done < cap:
+                    error = solve.iterate(q, scale)
+                    done += 1
+                if not left or not solve.release(q, scale):
+                    break
+                error = float(solve.error[None])
+        solve.finish(dt)
         counts = self.iterations[name]
         counts[0], counts[1], counts[2] = counts[0] + 1, counts[1] + done, max(counts[2], done)
         self.last_error[name] = error
@@ -205,10 +216,8 @@ class DfsphSolver(SolverBase):
             dt = 0.5 * left
         if not math.isfinite(dt) or dt <= 0.0:
             return self._fail("the time step is not finite (the velocities blew up)")
-        kappa, kappa_v = ps.state.kappa, ps.state.kappa_v
-        p.begin(dt, 1.0, kappa, True)
-        p.push(dt, kappa)
-        if not self._solve("density", dt, kappa, False, dt, s["dfsph.density_tolerance"], 2):
+        p.accelerate(dt)
+        if not self._solve("density", dt, ps.state.q, False, s["dfsph.density_tolerance"]):
             return self._fail(f"the density solve did not converge: mean compression "
                               f"{100 * self.last_error['density']:.3g}% after {s['dfsph.max_iterations']} "
                               "iterations (dfsph.max_iterations; lower dfsph.cfl)")
@@ -219,9 +228,7 @@ class DfsphSolver(SolverBase):
             return False
         if not self._refresh():
             return False
-        p.begin(dt, 0.5, kappa_v, False)
-        p.push(1.0, kappa_v)
-        self._solve("divergence", dt, kappa_v, True, 1.0, s["dfsph.divergence_tolerance"], 1)
+        self._solve("divergence", dt, ps.state.q_v, True, s["dfsph.divergence_tolerance"])
         self.t, self.dt, self.steps = t + dt, dt, self.steps + 1
         return True
 
@@ -240,7 +247,7 @@ class DfsphSolver(SolverBase):
         """Probe values at the current time; the pressure is that of the last density solve."""
         if not self._fresh:
             self._refresh()
-        self.passes.pressure(self.dt if self.dt > 0.0 else self.settings["dfsph.dt_max"])
+        self.passes.pressure(self.particles.state.q, self.particles.state.q_v)
         return self.probes.measure(self.models, self.tank_x())
 
     def density_error(self) -> float:
@@ -263,4 +270,4 @@ class DfsphSolver(SolverBase):
     def _scheme_bytes(self) -> int:
         from ..particles import field_bytes
 
-        return sum(field_bytes(f) for f in self.passes.fields())
+        return sum(field_bytes(f) for f in self.passes.fields() + self.solver.fields())

@@ -1,0 +1,289 @@
+"""DFSPH's two pressure solves by preconditioned conjugate gradients over the neighbour list.
+
+Bender & Koschier (2015, 2017) solve each constraint by a Jacobi-style iteration whose
+diagonal is the DFSPH factor; here the same linear system is solved by conjugate gradients
+with that diagonal as the preconditioner (Jacobi-preconditioned CG: Saad 2003, alg. 9.1),
+which carries a pressure down a column of N layers in O(N) iterations, not O(N^2).
+
+The unknown is q_a = p_a / rho_a^2 of each active particle (fluid and wall).  A pressure
+field q pushes the fluid by
+
+    v_a -= dt u_a,   u_a = sum_b m (q_a + q_b) grad W_ab         (fluid a; walls do not move)
+
+(the symmetric SPH pressure gradient), which changes D rho_a / Dt by -dt (A q)_a with
+
+    (A q)_a = sum_b m (u_a - u_b) . grad W_ab                    (u_b = 0 for a wall b).
+
+A is symmetric and positive semi-definite (sum_a p_a (A q)_a = sum_fluid u_a(p) . u_a(q), by
+grad W_ab = -grad W_ba), and its diagonal is the denominator of the DFSPH factor,
+|sum_b m grad W_ab|^2 + sum_{b fluid} |m grad W_ab|^2 = rho_a / alpha_a.  The solves ask
+
+    density:     rho_a + dt D rho_a/Dt (v*) - dt^2 (A q)_a = rho0    b_a = (rho*_a - rho0) / dt^2
+    divergence:  D rho_a / Dt (v) - dt (A q)_a = 0                    b_a = (D rho_a / Dt) / dt
+
+on the active set: particles with a listed partner and a summed density of at least
+SURFACE_DENSITY rho0, or predicted to be compressed (the density solve).  The rest, the
+free surface, keep q = 0 (Dirichlet p = 0).  Walls and the baffle are boundary particles with
+a q of their own, solved with the fluid (Band et al. 2018's pressure boundaries), in the
+layer that faces the fluid (`passes.WALL_SHARE`) and with WALL_REGULARISATION; their
+velocity is the tank's, so a moving wall pushes the fluid through D rho / Dt.  A solve starts
+from the last step's q (the warm start) and stops when the mean error left, over the active
+fluid, is within its tolerance (density: |rho - rho0| / rho0; divergence: |D rho/Dt| / rho0
+in 1/s) and the largest within `worst`.  The density solve then takes the particles whose q
+came out negative (tension at the free surface) off the set and solves again (an active-set
+pass, `release`): setting q to 0 after a solve instead leaves a push that no longer balances,
+which set off the bottom corners of the 0.6 m deep tank at dp 0.01 within 30 steps.  The
+velocity takes the push of the solved q.
+"""
+import taichi as ti
+
+from ..particles import EXCLUDED
+from ..scene import FLUID
+
+# A wall particle's row of A gets this fraction of its diagonal added: where several wall
+# particles meet the same few fluid particles (a splash at a wall, a corner) their pressures
+# are not all determined by the fluid, and the regularisation picks the smallest.
+WALL_REGULARISATION = 0.1
+SURFACE_DENSITY = 0.99  # below this fraction of rho0 (and not compressed) a particle is free surface
+
+
+@ti.data_oriented
+class PressureSolve:
+    """The conjugate-gradient work fields and the passes of one solve; `lists` holds the
+    partners, their gradient factors, the DFSPH factor and the solve's scalars."""
+
+    def __init__(self, ps, lists, prm, real, serial: bool):
+        self.ps, self.lists, self.prm, self.real, self.serial = ps, lists, prm, real, serial
+        n = ps.n
+        self.rhs = ti.field(real, n)  # b
+        self.r = ti.field(real, n)  # residual b - A q
+        self.z = ti.field(real, n)  # preconditioned residual
+        self.d = ti.field(real, n)  # search direction
+        self.ad = ti.field(real, n)  # A d
+        self.active = ti.field(ti.i32, n)
+        self.u = ti.Vector.field(2, real, n)  # u(q) of the current q
+        self.ud = ti.Vector.field(2, real, n)  # u(d)
+        self.rz = ti.field(real, ())  # r . z
+        self.error = ti.field(real, ())  # mean error of the active fluid over rho0
+        self.worst = ti.field(real, ())  # largest error over rho0
+        self.n_active = ti.field(ti.i32, ())  # active fluid particles
+
+    def fields(self):
+        return [self.rhs, self.r, self.z, self.d, self.ad, self.active, self.u, self.ud]
+
+    # -- the operator ----------------------------------------------------------
+    @ti.func
+    def _u(self, a, q: ti.template()):
+        """u_a = sum_b m (q_a + q_b) grad W_ab over the listed partners (inactive ones hold q = 0)."""
+        ps, lists = self.ps, self.lists
+        m, xa, qa = self.prm.m[None], ps.state.x[a], q[a]
+        u = ti.Vector([0.0, 0.0])
+        for j in range(lists.count[a]):
+            b = lists.partner[a, j]
+            u += (m * lists.factor[a, j] * (qa + q[b])) * lists.separation(xa, b)
+        return u
+
+    @ti.func
+    def _rate(self, a, f: ti.template()):
+        """sum_b m (f_a - f_b) . grad W_ab over the listed partners: D rho_a / Dt for f = v (a
+        wall at the tank's velocity), or (A q)_a for f = u (0 at walls)."""
+        ps, lists = self.ps, self.lists
+        m, xa, fa = self.prm.m[None], ps.state.x[a], f[a]
+        total = 0.0
+        for j in range(lists.count[a]):
+            b = lists.partner[a, j]
+            total += m * lists.factor[a, j] * (fa - f[b]).dot(lists.separation(xa, b))
+        return total
+
+    @ti.func
+    def _diagonal(self, a):
+        """A_aa = rho_a / alpha_a (see the module), and a wall's regularisation on top."""
+        d = self.ps.state.rho[a] / self.lists.alpha[a]
+        if self.ps.state.kind[a] != FLUID:
+            d *= 1.0 + WALL_REGULARISATION
+        return d
+
+    @ti.func
+    def _inverse_diagonal(self, a):
+        """The Jacobi preconditioner: 1 / diagonal of A_aa plus the walls' regularisation."""
+        return 1.0 / self._diagonal(a)
+
+    @ti.func
+    def _apply(self, a, u: ti.template(), x: ti.template()):
+        """(A x)_a of an active particle from u = u(x), with the walls' regularisation."""
+        ax = self._rate(a, u)
+        if self.ps.state.kind[a] != FLUID:
+            ax += WALL_REGULARISATION * self.ps.state.rho[a] / self.lists.alpha[a] * x[a]
+        return ax
+
+    # -- one solve --------------------------------------------------------------
+    @ti.func
+    def _select(self, dt, q: ti.template(), divergence: ti.template()):
+        """The active set and the right-hand side b; q = 0 off the set (the rest is the warm start)."""
+        ps, lists = self.ps, self.lists
+        rho0 = self.prm.rho0[None]
+        self.n_active[None] = 0
+        ti.loop_config(serialize=self.serial)
+        for a in range(ps.n):
+            on = 0
+            b = 0.0
+            if ps.state.kind[a] != EXCLUDED and lists.alpha[a] > 0.0:
+                rate = self._rate(a, ps.state.v)
+                if ti.static(divergence):
+                    b = rate / dt
+                else:
+                    b = (ps.state.rho[a] + dt * rate - rho0) / (dt * dt)
+                if ps.state.rho[a] >= SURFACE_DENSITY * rho0 or (not divergence and b > 0.0):
+                    on = 1
+            self.active[a] = on
+            self.rhs[a] = b
+            if not on:
+                q[a] = 0.0
+            if on and ps.state.kind[a] == FLUID:
+                self.n_active[None] += 1
+
+    @ti.func
+    def _restart(self, q: ti.template()):
+        """u = u(q), the residual r = b - A q, z = M^-1 r and the first direction d = z."""
+        ps = self.ps
+        ti.loop_config(serialize=self.serial)
+        for a in range(ps.n):
+            u = ti.Vector([0.0, 0.0])
+            if ps.state.kind[a] == FLUID:
+                u = self._u(a, q)
+            self.u[a] = u
+        rz = 0.0
+        ti.loop_config(serialize=self.serial)
+        for a in range(ps.n):
+            r, z = 0.0, 0.0
+            if self.active[a]:
+                r = self.rhs[a] - self._apply(a, self.u, q)
+                z = r * self._inverse_diagonal(a)
+                rz += r * z
+            self.r[a], self.z[a], self.d[a] = r, z, z
+        self.rz[None] = rz
+
+    @ti.func
+    def _release(self, q: ti.template()):
+        """Take the particles whose q came out negative (tension) off the set, at q = 0, and
+        restart from there; returns how many."""
+        ps = self.ps
+        released = 0
+        ti.loop_config(serialize=self.serial)
+        for a in range(ps.n):
+            if self.active[a] and q[a] < 0.0:
+                self.active[a] = 0
+                q[a] = 0.0
+                released += 1
+                if ps.state.kind[a] == FLUID:
+                    self.n_active[None] -= 1
+        if released > 0:
+            self._restart(q)
+        return released
+
+    @ti.func
+    def _measure(self, scale):
+        """Mean and largest |r| scale / rho0 over the active fluid (largest over walls too)."""
+        ps = self.ps
+        rho0 = self.prm.rho0[None]
+        total = 0.0
+        self.worst[None] = 0.0
+        ti.loop_config(serialize=self.serial)
+        for a in range(ps.n):
+            if self.active[a]:
+                e = ti.abs(self.r[a]) * scale / rho0
+                if ps.state.kind[a] == FLUID:
+                    total += e
+                ti.atomic_max(self.worst[None], e)
+        self.error[None] = total / ti.max(self.n_active[None], 1)
+        return self.error[None]
+
+    @ti.func
+    def _iterate(self, q: ti.template()):
+        """One conjugate-gradient iteration: q += alpha d, r -= alpha A d, d = z + beta d."""
+        ps = self.ps
+        ti.loop_config(serialize=self.serial)
+        for a in range(ps.n):
+            u = ti.Vector([0.0, 0.0])
+            if ps.state.kind[a] == FLUID:
+                u = self._u(a, self.d)
+            self.ud[a] = u
+        dad = 0.0
+        ti.loop_config(serialize=self.serial)
+        for a in range(ps.n):
+            ad = 0.0
+            if self.active[a]:
+                ad = self._apply(a, self.ud, self.d)
+                dad += self.d[a] * ad
+            self.ad[a] = ad
+        step = self.rz[None] / dad if dad > 0.0 else 0.0
+        rz = 0.0
+        ti.loop_config(serialize=self.serial)
+        for a in range(ps.n):
+            if self.active[a]:
+                q[a] += step * self.d[a]
+                r = self.r[a] - step * self.ad[a]
+                z = r * self._inverse_diagonal(a)
+                self.r[a], self.z[a] = r, z
+                rz += r * z
+            if ps.state.kind[a] == FLUID:
+                self.u[a] += step * self.ud[a]
+        beta = rz / self.rz[None] if self.rz[None] > 0.0 else 0.0
+        self.rz[None] = rz
+        ti.loop_config(serialize=self.serial)
+        for a in range(ps.n):
+            if self.active[a]:
+                self.d[a] = self.z[a] + beta * self.d[a]
+
+    @ti.kernel
+    def begin(self, dt: float, q: ti.template(), divergence: ti.template(), scale: float) -> float:
+        """Set up a solve from the last step's `q`; returns the mean error (`_measure`)."""
+        self._select(dt, q, divergence)
+        self._restart(q)
+        return self._measure(scale)
+
+    @ti.kernel
+    def iterate(self, q: ti.template(), scale: float) -> float:
+        """One iteration as a launch of its own; returns the mean error."""
+        self._iterate(q)
+        return self._measure(scale)
+
+    @ti.kernel
+    def release(self, q: ti.template(), scale: float) -> ti.i32:
+        """`_release` as a launch of its own; the mean error after it is in `error`."""
+        released = self._release(q)
+        self._measure(scale)
+        return released
+
+    @ti.kernel
+    def solve(self, dt: float, q: ti.template(), divergence: ti.template(), scale: float, tolerance: float,
+              worst: float, cap: ti.i32, passes: ti.i32) -> ti.i32:
+        """A whole solve in one launch (on one thread: the loops inside a while run serially):
+        iterate until the mean error is within `tolerance` and the largest within `worst`, then
+        release the particles in tension and go on, `passes` times at most; `cap` iterations
+        in all at most.  Returns the iterations."""
+        self._select(dt, q, divergence)
+        self._restart(q)
+        error = self._measure(scale)
+        done, left = 0, passes
+        while left > 0:
+            while (error > tolerance or self.worst[None] > worst) and done < cap:
+                self._iterate(q)
+                error = self._measure(scale)
+                done += 1
+            left -= 1
+            if left > 0:
+                if self._release(q) > 0:
+                    error = self._measure(scale)
+                else:
+                    left = 0
+        return done
+
+    @ti.kernel
+    def finish(self, dt: float):
+        """The fluid takes the push of the solved q: v -= dt u(q) (`u` holds it)."""
+        ps = self.ps
+        ti.loop_config(serialize=self.serial)
+        for a in range(ps.n):
+            if ps.state.kind[a] == FLUID:
+                ps.state.v[a] -= dt * self.u[a]
