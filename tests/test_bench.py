@@ -24,6 +24,15 @@ def test_bench_one_reports_throughput_phases_and_memory():
     assert r["compile_s"] >= 0 and r["models"]["physics.kernel"] == "wendland"
 
 
+def test_bench_one_under_dfsph_times_the_solves():
+    r = bench_one(str(SCENES / "still_tank.toml"), 0.05, 5, overrides={"time.scheme": "dfsph"})
+    assert r["scheme"] == "dfsph" and r["steps"] == 5
+    assert r["sim_s_per_wall_s"] == pytest.approx(r["dt_mean"] / (r["step_ms"] / 1e3))
+    assert r["phases_ms_per_step"]["pressure_solve"] > 0 and r["phases_ms_per_step"]["forces"] > 0
+    assert r["dt_mean"] > 1e-3  # the flow's time step: WCSPH's is ~1e-4 s here
+    assert sum(r["phase_share"].values()) == pytest.approx(1.0)
+
+
 @pytest.mark.parametrize("args, words", [
     (["--steps", "0"], "--steps 0"),
     (["--set", "resolution.dp=0.01"], "--dp DP"),

@@ -2,10 +2,11 @@
 water, every step's tolerance, a shaken tank's volume, the scheme switch and a failure.
 
 On the small tank (0.3 m wide, 0.2 m deep, dp = 0.01 m) the still water settles in a standing
-wave that decays: max |eta| 2.6, 1.4, 1.0 mm over 0.5-1, 1-1.5, 1.5-2 s (WCSPH: 0.3-0.6 mm),
-and the pressure at depth is 1.7-1.9 % above rho g depth over 1.5-2 s (WCSPH: 0.1-1.6 %).  The
-discrete gradient of a linear field on this lattice is 3.6 % weak (Wendland, h = 1.3 dp), so a
-still column needs a pressure that much above rho g depth where the lattice is whole.
+wave: max |eta| 1.9, 2.2, 1.2, 1.0, 1.3 mm over the half seconds from 0.5 to 3 s (WCSPH:
+0.2-0.6 mm), and the pressure at depth 3.0-4.0 % above rho g depth over 0.5-1.5 s, then
+1.7-2.7 % over 1.5-3 s (WCSPH: 0.1-2.9 %).  The discrete gradient of a linear field on this
+lattice is 3.6 % weak (Wendland, h = 1.3 dp), so a still column needs a pressure up to that
+much above rho g depth where the lattice is whole.
 """
 import numpy as np
 import pytest
@@ -29,20 +30,20 @@ def still():
     solver = new_solver(settings_from_dict(merge(SMALL_TANK, {**DFSPH, "probes": PROBES})))
     assert isinstance(solver, DfsphSolver)
     rows, errors = [], []
-    while solver.t < 2.0:
+    while solver.t < 2.5:
         assert solver.step(), solver.reason
         errors.append((solver.last_error["density"], solver.last_error["divergence"]))
-        if solver.t > 1.0 and solver.steps % 5 == 0:
+        if solver.t > 1.5 and solver.steps % 5 == 0:
             rows.append([solver.t, *solver.measure()])
     return solver, np.array(rows), np.array(errors)
 
 
 def test_still_water_is_hydrostatic_and_stays_still(still):
     solver, rows, _ = still
-    late = rows[:, 0] > 1.5
+    late = rows[:, 0] > 2.0
     for i, z in enumerate(ZS):
-        expected = 1000.0 * 9.81 * (DEPTH - z)
-        assert rows[late, 2 + i].mean() == pytest.approx(1.036 * expected, rel=0.025)  # the lattice's 3.6 %
+        ratio = rows[late, 2 + i].mean() / (1000.0 * 9.81 * (DEPTH - z))
+        assert 1.0 < ratio < 1.036  # rho g depth, and up to the 3.6 % the lattice's gradient misses
         assert rows[~late, 2 + i].mean() == pytest.approx(rows[late, 2 + i].mean(), rel=0.01)  # no drift
     assert np.abs(rows[late, 1]).max() < 0.2 * 0.01  # the surface within dp/5 of the still level
     assert np.abs(solver.fluid_state()["v"]).max() < 0.1  # m/s, against sqrt(g h) = 1.4 m/s
@@ -51,12 +52,13 @@ def test_still_water_is_hydrostatic_and_stays_still(still):
 
 def test_every_step_meets_both_tolerances(still):
     solver, _, errors = still
-    assert solver.steps > 300 and solver.cap_hits == 0
+    assert solver.steps > 500 and solver.cap_hits == 0
     assert errors[:, 0].max() <= solver.settings["dfsph.density_tolerance"]
     assert errors[:, 1].max() <= solver.settings["dfsph.divergence_tolerance"]
     figures = solver.figures()
     assert figures["density_iterations_max"] <= 100 and figures["divergence_iterations_max"] <= 100
-    assert solver.dt == pytest.approx(solver.settings["dfsph.dt_max"])  # still water: the cap sets dt
+    # still water: the long-wave Courant number sets dt, wave_cfl dp / sqrt(g depth) = 3.6 ms
+    assert solver.dt == pytest.approx(0.5 * 0.01 / np.sqrt(9.81 * DEPTH), rel=1e-12)
 
 
 def _system(solver):

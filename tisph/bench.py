@@ -36,7 +36,7 @@ from .config import ConfigError, load_settings
 
 DEFAULT_SCENE = Path(__file__).resolve().parent.parent / "scenes" / "sloshing_v1.toml"
 DEFAULT_DPS = (0.008, 0.004, 0.002)
-PHASES = ("neighbour_search", "forces", "integration", "time_step", "other")
+PHASES = ("neighbour_search", "forces", "pressure_solve", "integration", "time_step", "other")
 PER_CALL = ("probes", "output")
 SETTLE_STEPS = 10  # steps taken after compilation and before timing: the start is atypical
 
@@ -51,9 +51,11 @@ class PhaseTimer:
         self.targets = [(solver.grid, "sort", "neighbour_search")]
         if hasattr(solver, "interaction"):  # WCSPH
             self.targets += [(solver.interaction, "evaluate", "forces"), (solver, "cfl_time_step", "time_step")]
-        else:  # DFSPH: the neighbour list, the non-pressure pass and the solves
-            self.targets += [(solver.passes, name, "forces") for name in
-                             ("neighbours", "stress", "non_pressure", "begin", "residual", "push", "solve")]
+        else:  # DFSPH: the neighbour list with the density, the non-pressure pass, the two solves
+            self.targets += [(solver.passes, "neighbours", "neighbour_search")]
+            self.targets += [(solver.passes, name, "forces") for name in ("stress", "non_pressure", "accelerate")]
+            self.targets += [(solver.solver, name, "pressure_solve") for name in
+                             ("begin", "iterate", "release", "solve", "finish")]
             self.targets += [(solver, "flow_time_step", "time_step")]
         self.targets += [(integ, name, "integration") for name in
                          ("predictor", "corrector", "step", "drift", "new_exclusions", "back_to_level_n")

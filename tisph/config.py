@@ -144,6 +144,8 @@ PARAMS: tuple[Param, ...] = (
     P("time", "verlet_steps", int, 40, "", 1, None, doc="Verlet: a plain Euler step every this many steps"),
     P("dfsph", "cfl", float, 0.4, "", 0.0, 1.0, low_open=True,
       doc="dfsph: dt = cfl dp / max |v| (Courant number on the flow speed)"),
+    P("dfsph", "wave_cfl", float, 0.5, "", 0.0, None, low_open=True,
+      doc="dfsph: dt <= wave_cfl dp / sqrt(g fluid.depth), a Courant number on the long-wave speed"),
     P("dfsph", "dt_max", float, 0.005, "s", 0.0, None, low_open=True, doc="dfsph: the largest time step"),
     P("dfsph", "density_tolerance", float, 0.001, "", 0.0, 1.0, low_open=True,
       doc="dfsph: the density solve stops at this mean |rho - rho0| / rho0, and none above 10x"),

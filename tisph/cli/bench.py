@@ -63,7 +63,9 @@ def command(args) -> int:
 
 
 def format_result(r: dict) -> str:
-    share = "  ".join(f"{k.replace('neighbour_search', 'search')} {100 * v:.0f}%" for k, v in r["phase_share"].items())
+    short = {"neighbour_search": "search", "pressure_solve": "solve"}
+    share = "  ".join(f"{short.get(k, k)} {100 * v:.0f}%" for k, v in r["phase_share"].items()
+                      if v or k != "pressure_solve")  # WCSPH has no solve
     return (f"dp={r['dp']:g} ({r['scheme']}): {r['particles']} particles, {r['particle_steps_per_s'] / 1e6:.2f} M "
             f"particle-steps/s, {r['sim_s_per_wall_s']:.3g} simulated s per wall s "
             f"({r['step_ms']:.2f} ms/step, one by one {r['step_ms_one_by_one']:.2f}; dt {r['dt_mean']:.2e} s, "

@@ -39,6 +39,7 @@ WORST = 10.0  # a solve also goes on while one particle's error is above this ma
 # pass, keeps its negative pressures (without them, as Bender & Koschier's one-sided update,
 # p_low's error against the dp 0.005 WCSPH run grew from 233 to 1088 Pa at dp 0.02, 0-3 s).
 DENSITY_PASSES = 3
+PREDICT = False
 TANK_DT = 1e-5  # s: the tank's acceleration as a central difference of its velocity
 
 
@@ -156,15 +157,28 @@ class DfsphSolver(SolverBase):
         return True
 
     def flow_time_step(self) -> float:
-        """The step `stepping.rules.flow_time_step` allows after the last non-pressure pass."""
+        """The step `stepping.rules.flow_time_step` allows after the last non-pressure pass, at
+        most `dt_max_now`."""
         s = self.settings
-        dt_max = min(s["dfsph.dt_max"],
-                     viscosity.time_step_limit(self.models.viscosity, s.h, self.prm.get("nu")))
+        return float(flow_time_step(s["dfsph.cfl"], s.dp, float(self.passes.v_max[None]),
+                                    float(self.passes.acc_max[None]), self.dt_max_now()))
+
+    def dt_max_now(self) -> float:
+        """The largest step: `dfsph.dt_max`, the viscous limit, FORCING_STEPS a period of the
+        tank's motion, and `dfsph.wave_cfl` dp / sqrt(g depth), a Courant number on the speed
+        of the longest surface waves.  The surface is where the solves change from p = 0 to
+        p solved, and it moves with the step: variation 1 at dp = 0.008 (0.6 m deep, wave_cfl
+        0.4 at 1.3 ms) ran 0-3 s with quiet pressures (p_low 54 Pa row to row) and no solve at
+        its cap; at 5 ms (1.5) the bottom rows ran at 0.5-1.3 m/s in still water."""
+        s = self.settings
+        dt_max = min(s["dfsph.dt_max"], viscosity.time_step_limit(self.models.viscosity, s.h, self.prm.get("nu")))
         period = getattr(self.motion, "period", None)
         if period:
             dt_max = min(dt_max, period / FORCING_STEPS)
-        return float(flow_time_step(s["dfsph.cfl"], s.dp, float(self.passes.v_max[None]),
-                                    float(self.passes.acc_max[None]), dt_max))
+        g_depth = s["physics.gravity"] * s["fluid.depth"]
+        if g_depth > 0.0:
+            dt_max = min(dt_max, s["dfsph.wave_cfl"] * s.dp / math.sqrt(g_depth))
+        return dt_max
 
     def _solve(self, name: str, dt: float, q, divergence: bool, tolerance: float) -> bool:
         """Solve one constraint to its tolerance from the warm start in `q`, then push the fluid
@@ -194,6 +208,12 @@ class DfsphSolver(SolverBase):
                 return False
         return True
 
+    def _back_to_level_n(self) -> None:
+        """The state at the start of the failed step (kept by `accelerate`): a failed run keeps
+        its last good state."""
+        self.integrator.back_to_level_n()
+        self._fresh = False
+
     def step(self, t_stop: float = math.inf) -> bool:
         """One DFSPH step (the module docstring), shortened to land on `t_stop` if it is near
         (the last two steps before it share what is left); False once the run is unstable."""
@@ -217,18 +237,26 @@ class DfsphSolver(SolverBase):
         if not math.isfinite(dt) or dt <= 0.0:
             return self._fail("the time step is not finite (the velocities blew up)")
         p.accelerate(dt)
+        if PREDICT:
+            self.solver.shift(ps.state.q_v, ps.state.q, 1.0)
         if not self._solve("density", dt, ps.state.q, False, s["dfsph.density_tolerance"]):
-            return self._fail(f"the density solve did not converge: mean compression "
+            self._back_to_level_n()
+            return self._fail(f"the density solve did not converge: mean density error "
                               f"{100 * self.last_error['density']:.3g}% after {s['dfsph.max_iterations']} "
-                              "iterations (dfsph.max_iterations; lower dfsph.cfl)")
+                              "iterations (raise dfsph.max_iterations, or lower dfsph.cfl or dfsph.dt_max)")
+        if PREDICT:
+            self.solver.shift(ps.state.q_v, ps.state.q, -1.0)
         n_new = self.integrator.drift(dt, motion.position(t + dt), motion.velocity(t + dt))
         if n_new and not self._exclusions_allowed():
-            self.integrator.back_to_level_n()
-            self._fresh = False
+            self._back_to_level_n()
             return False
         if not self._refresh():
             return False
-        self._solve("divergence", dt, ps.state.q_v, True, s["dfsph.divergence_tolerance"])
+        if not self._solve("divergence", dt, ps.state.q_v, True, s["dfsph.divergence_tolerance"]):
+            self._back_to_level_n()
+            return self._fail(f"the divergence solve did not converge: mean |D rho / Dt| / rho0 "
+                              f"{self.last_error['divergence']:.3g} 1/s after {s['dfsph.max_iterations']} "
+                              "iterations (raise dfsph.max_iterations, or lower dfsph.cfl or dfsph.dt_max)")
         self.t, self.dt, self.steps = t + dt, dt, self.steps + 1
         return True
 
