@@ -1,4 +1,4 @@
-"""Issue 21's speed-accuracy chart: measured wall time against error, for every setting tisph has.
+"""Issues 19 and 21's speed-accuracy chart: measured wall time against error, for every setting tisph has.
 
     python benchmarks/speed_accuracy.py collect SWEEP_DIR NAME   # keep a finished sweep in docs/data/chart/NAME
     python benchmarks/speed_accuracy.py report                   # the table and the two charts of docs/benchmarks.md
@@ -52,8 +52,11 @@ def collect(sweep: Path, name: str) -> None:
 
 
 def setting(s: dict, precision: str) -> str:
-    """The group a case belongs to: everything but dp."""
+    """The group a case belongs to: everything but dp (under DFSPH the EOS and the integrator
+    do not apply)."""
     model = s["physics.viscosity"] if s["physics.turbulence"] == "none" else f"laminar+{s['physics.turbulence']}"
+    if s.get("time.scheme") == "dfsph":
+        return f"dfsph, {s['physics.kernel']}, {model}, {precision}"
     return f"{s['physics.kernel']}, {s['physics.eos']}, {s['time.integrator']}, {model}, {precision}"
 
 
@@ -73,8 +76,20 @@ def cases() -> list[dict]:
                     "dp": float(summary["dp"]), "status": summary["status"], "wall_s": float(summary["wall_s"]),
                     "steps": int(summary["steps"]), "particles": summary["particles_fluid"] + summary["particles_boundary"],
                     "finest": difference_rms(cols["t"], cols["eta"], finest["t"], finest["eta"], window),
-                    "linear": linear.rms, "linear_t_max": ref.t_max})
+                    "linear": linear.rms, "linear_t_max": ref.t_max,
+                    "p_low": difference_rms(cols["t"], cols["p_low"], finest["t"], finest["p_low"], window),
+                    "p_low_noise": row_to_row(cols["t"], cols["p_low"], window)})
     return out
+
+
+def row_to_row(t, p, window) -> float:
+    """RMS of the change of a probe from one output row to the next within `window` (the
+    acoustic noise of a wall pressure: at 0.01 s rows the sloshing itself changes p_low by
+    tens of Pa)."""
+    import numpy as np
+
+    keep = (t >= window[0]) & (t <= window[1])
+    return float(np.sqrt(np.mean(np.diff(p[keep]) ** 2)))
 
 
 def report() -> None:
@@ -84,21 +99,25 @@ def report() -> None:
     finest_wall = float(json.loads((FINEST / "summary.json").read_text())["wall_s"])
     t_max = rows[0]["linear_t_max"]
     front = set(scoring.pareto_front([r["wall_s"] for r in rows], [r["finest"] for r in rows]))
+    finest_rows = scoring.read_columns(FINEST / "probes.csv")
+    finest_noise = row_to_row(finest_rows["t"], finest_rows["p_low"], (0.0, 3.0))
     print("| setting | dp (m) | particles | steps | wall (s) | eta RMS against dp 0.005, 0-3 s (mm) | "
-          f"eta RMS against linear, 0-{t_max:.2f} s (mm) | on the front |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+          f"eta RMS against linear, 0-{t_max:.2f} s (mm) | p_low RMS against dp 0.005 (Pa) | "
+          f"p_low row to row (Pa; dp 0.005: {finest_noise:.0f}) | on the front |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for i, r in sorted(enumerate(rows), key=lambda ir: (ir[1]["setting"], -ir[1]["dp"])):
         print(f"| {r['setting']} | {r['dp']:g} | {r['particles']:,} | {r['steps']:,} | {r['wall_s']:.0f} | "
-              f"{r['finest'] * 1e3:.2f} | {r['linear'] * 1e3:.2f} | {'yes' if i in front else ''} |")
-    for key, name, ylabel in (("finest", "speed_accuracy_wcsph.png", "eta RMS against the dp = 0.005 run, 0-3 s (mm)"),
-                              ("linear", "speed_accuracy_wcsph_linear.png",
+              f"{r['finest'] * 1e3:.2f} | {r['linear'] * 1e3:.2f} | {r['p_low']:.0f} | {r['p_low_noise']:.0f} | "
+              f"{'yes' if i in front else ''} |")
+    for key, name, ylabel in (("finest", "speed_accuracy.png", "eta RMS against the dp = 0.005 run, 0-3 s (mm)"),
+                              ("linear", "speed_accuracy_linear.png",
                                f"eta RMS against the linear solution, 0-{t_max:.2f} s (mm)")):
         points = [plots.Point(f"dp={r['dp']:g}", r["wall_s"], r[key] * 1e3, r["status"], group=r["setting"])
                   for r in rows]
         if key == "finest":
             points.append(plots.Point("dp=0.005", finest_wall, 0.0, "ok", reference=True))
         path = plots.speed_accuracy_chart(FIGURES / name, points, ylabel,
-                                          "variation 1, 0-3 s, CPU (2 cores): WCSPH settings (benchmarks/speed_accuracy.py)")
+                                          "variation 1, 0-3 s, CPU (2 cores): WCSPH and DFSPH settings (benchmarks/speed_accuracy.py)")
         print(f"figure: {path.relative_to(ROOT)}")
 
 

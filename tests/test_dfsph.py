@@ -179,8 +179,10 @@ def test_tisph_run_under_dfsph_writes_its_figures(tmp_path, capsys):
     assert summary["status"] == "ok" and summary["scheme"] == "dfsph"
     assert summary["dfsph"]["divergence_iterations_mean"] >= 1 and summary["dfsph"]["iteration_cap_hits"] == 0
     assert summary["steps"] < 40  # 0.1 s at dt_max = 5 ms and less; WCSPH takes ~1,000 steps here
-    times = [float(r.split(",")[0]) for r in (tmp_path / "out" / "probes.csv").read_text().splitlines()[1:]]
-    assert times == pytest.approx([0.01 * k for k in range(11)], abs=1e-9)  # on the output times, none twice
+    times = np.array([float(r.split(",")[0]) for r in (tmp_path / "out" / "probes.csv").read_text().splitlines()[1:]])
+    due = 0.01 * np.arange(len(times))  # a row at t = 0, then at the first step past each 0.01 s
+    assert len(times) == 11 and times[0] == 0.0 and np.all(times >= due - 1e-12)
+    assert np.all(times[1:] < due[1:] + summary["settings"]["dfsph.dt_max"])
     capsys.readouterr()
     assert main(["run", str(scene), "--out", str(tmp_path / "thin"), "--set", "time.scheme=dfsph",
                  "--set", "boundary.layers=1"]) == 2

@@ -154,12 +154,33 @@ def test_geometry_changes_rebuild_the_particles():
     steps(c, 3)
 
 
+def test_the_scheme_switch_rebuilds_and_the_tolerances_reach_the_solver():
+    from tisph.dfsph.solver import DfsphSolver
+    from tisph.solver import Solver
+
+    c = Controller(settings_from_dict(SLOSH))
+    c.set_number("alpha", 0.05)
+    c.rebuild(scheme="dfsph")
+    assert isinstance(c.solver, DfsphSolver) and c.numbers()["alpha"] == 0.05  # the numbers kept
+    shown = c.scheme_numbers()  # the window's sliders: the scheme's own
+    assert "density_tolerance" in shown and "alpha" in shown and "cfl" not in shown and "coefsound" not in shown
+    c.set_number("density_tolerance", 1e-9)  # read by the next solve: too tight for its cap
+    c.solver.settings.values = {**c.solver.settings.values, "dfsph.max_iterations": 2}
+    while c.solver.step():
+        assert c.solver.t < 0.5
+    assert "density solve did not converge" in c.solver.reason
+    c.rebuild(scheme="wcsph")
+    assert isinstance(c.solver, Solver) and c.solver.status == "ok"
+    assert "cfl" in c.scheme_numbers() and "divergence_tolerance" not in c.scheme_numbers()
+
+
 @pytest.mark.parametrize("call, words", [
     (lambda c: c.set_model("kernal", "cubic"), ["unknown switch", "kernel"]),
     (lambda c: c.set_model("kernel", "gauss"), ["physics.kernel", "'cubic'"]),
     (lambda c: c.set_number("alfa", 0.1), ["unknown number", "alpha"]),
     (lambda c: c.set_number("alpha", -1.0), ["physics.alpha", "-1"]),
     (lambda c: c.rebuild(width=1.0), ["not a geometry setting", "dp"]),
+    (lambda c: c.rebuild(scheme="isph"), ["time.scheme", "'dfsph'"]),
 ])
 def test_bad_changes_are_refused_with_the_allowed_values(live, call, words):
     with pytest.raises(ConfigError) as e:
@@ -230,7 +251,7 @@ def test_the_side_panel_fits_the_default_window():
     from tisph.live.controller import GEOMETRY, NUMBERS, SWITCHES, Stats
 
     W, H = lw.SIZE
-    assert (W, H) == (1280, 760)
+    assert (W, H) == (1280, 784)
     left, right = lw.PANEL_X * W, (lw.PANEL_X + lw.PANEL_W) * W
     assert right <= W and lw.TANK_AREA[2] <= lw.PANEL_X and lw.PLOT_AREA[2] <= lw.PANEL_X
     text_left = left + lw.BORDER_PX + lw.PAD_PX
@@ -262,7 +283,7 @@ def test_the_side_panel_fits_the_default_window():
     def height(rows, lines=0):  # title bar, padding above and below, rows, no spacing after the last
         return 19 + 2 * 8 + rows * 23 + lines * 17 - 4
 
-    need = [height(len(SWITCHES)), height(len(NUMBERS)), height(len(GEOMETRY) + 1), height(5, lw.RUN_LINES)]
+    need = [height(len(SWITCHES)), height(len(NUMBERS) - 2), height(len(GEOMETRY) + 1), height(5, lw.RUN_LINES)]
     boxes = list(lw.LiveWindow._panels(None))
     assert [b[0] for b in boxes] == ["Models", "Numbers (no recompile)", "Geometry (rebuilds the particles)", "Run"]
     for (title, x, y, w, h), px in zip(boxes, need):

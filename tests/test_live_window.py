@@ -60,8 +60,8 @@ def test_live_window_runs_switches_and_saves_a_screenshot(tmp_path):
     import imageio.v3 as iio
 
     image = iio.imread(shot)
-    assert image.shape[:2] == (760, 1280)
-    tank = image[: int(0.7 * 760), : int(0.7 * 1280), :3].astype(int)
+    assert image.shape[:2] == (784, 1280)
+    tank = image[: int(0.7 * 784), : int(0.7 * 1280), :3].astype(int)
     assert (tank.std(axis=(0, 1)) > 10).all()  # particles drawn, not a blank canvas
     panel = image[:, int(0.72 * 1280):, :3]
     assert panel.mean() < 128  # the dark widget panels are there
@@ -127,4 +127,4 @@ def test_live_command_opens_the_window_and_saves_the_last_frame(tmp_path):
     assert done.returncode == 0, done.stderr[-2000:]
     import imageio.v3 as iio
 
-    assert iio.imread(shot).shape[:2] == (760, 1280)
+    assert iio.imread(shot).shape[:2] == (784, 1280)

@@ -154,8 +154,7 @@ class Run:
                     if not solver.advance(self._next_event(book, frames, t_end)):
                         break
                     o0 = time.perf_counter()
-                    end = solver.t >= t_end - EPS * t_end and solver.t > book.get("last_output_t", -1.0) + EPS
-                    if solver.t >= book["next_output"] - EPS or end:  # (DFSPH can arrive at t_end twice)
+                    if solver.t >= book["next_output"] - EPS or solver.t >= t_end - EPS * t_end:
                         self._output(csv, snaps, book, snapshot=snaps is not None
                                      and solver.t >= book["next_snapshot"] - EPS)
                     if book["checkpoint_every"] > 0 and solver.t >= book["next_checkpoint"] - EPS:
@@ -234,7 +233,6 @@ class Run:
         csv.write(",".join(f"{v:.9g}" for v in values) + "\n")
         csv.flush()
         book["rows"] += 1
-        book["last_output_t"] = solver.t
         book["max_density_error"] = max(book.get("max_density_error", 0.0), solver.density_error())
         book["next_output"] = _next_multiple(solver.t, self.settings["output.interval"])
         if snapshot:

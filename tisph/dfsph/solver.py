@@ -214,9 +214,10 @@ class DfsphSolver(SolverBase):
         self.integrator.back_to_level_n()
         self._fresh = False
 
-    def step(self, t_stop: float = math.inf) -> bool:
-        """One DFSPH step (the module docstring), shortened to land on `t_stop` if it is near
-        (the last two steps before it share what is left); False once the run is unstable."""
+    def step(self) -> bool:
+        """One DFSPH step (the module docstring); False once the run is unstable.  The step is
+        never shortened to land on an output time, as WCSPH's is not: the output interval
+        would set dt (10 ms rows made dp = 0.02's 4.1 ms steps 3.3 ms)."""
         if self.status != "ok":
             return False
         if not self._fresh and not self._refresh():
@@ -226,14 +227,6 @@ class DfsphSolver(SolverBase):
             p.stress(self.models)
         p.non_pressure(self.models, (motion.velocity(t + TANK_DT) - motion.velocity(t - TANK_DT)) / (2 * TANK_DT))
         dt = self.flow_time_step()
-        left = t_stop - t
-        if 0.0 < left <= 1e-3 * dt:  # a remainder of round-off: the clock arrives, nothing moves
-            self.t = t_stop  # (a step that short would turn the residual density error into speed)
-            return True
-        if 0.0 < left <= dt:
-            dt = left
-        elif 0.0 < left < 2.0 * dt:
-            dt = 0.5 * left
         if not math.isfinite(dt) or dt <= 0.0:
             return self._fail("the time step is not finite (the velocities blew up)")
         p.accelerate(dt)
@@ -262,9 +255,9 @@ class DfsphSolver(SolverBase):
 
     def advance(self, t_stop: float = math.inf, max_steps: int = STEPS_PER_ADVANCE) -> bool:
         """Steps until t >= t_stop or `max_steps` steps are taken, at least one; False once the
-        run is unstable.  The step that would pass t_stop is shortened to end on it."""
+        run is unstable."""
         for _ in range(max(1, max_steps)):
-            if not self.step(t_stop):
+            if not self.step():
                 return False
             if self.t >= t_stop:
                 break

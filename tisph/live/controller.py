@@ -7,10 +7,10 @@ change, with three costs:
 - a model switch (kernel, eos, viscosity, turbulence, density_diffusion,
   integrator): a compile-time argument of the kernels, so the first use of a
   combination compiles once (`compiling` says so) and every later one is cached;
-- a number (alpha, nu, delta, cs, cfl, coefsound, amplitude, period): a 0-D field
-  or a Python value read each step, never a recompile;
-- the geometry (baffle, dp, water depth): new particles, so a new solver
-  (`rebuild`), which keeps the current models and numbers.
+- a number (alpha, nu, delta, cs, cfl, coefsound, amplitude, period, and DFSPH's two
+  tolerances): a 0-D field or a Python value read each step, never a recompile;
+- the geometry (baffle, dp, water depth) and the pressure scheme (wcsph, dfsph): a new
+  solver (`rebuild`), which keeps the current models and numbers.
 """
 from __future__ import annotations
 
@@ -30,8 +30,12 @@ NUMBERS = {  # name: settings key
     "alpha": "physics.alpha", "nu": "physics.nu", "delta": "physics.delta", "cs": "physics.cs",
     "cfl": "time.cfl", "coefsound": "physics.coefsound",
     "amplitude": "motion.amplitude", "period": "motion.period",
+    "density_tolerance": "dfsph.density_tolerance", "divergence_tolerance": "dfsph.divergence_tolerance",
 }
-GEOMETRY = {"baffle": "baffle.enabled", "dp": "resolution.dp", "depth": "fluid.depth"}
+# the numbers that apply to one scheme only; the window shows a scheme's own
+SCHEME_NUMBERS = {"wcsph": ("cfl", "coefsound"), "dfsph": ("density_tolerance", "divergence_tolerance")}
+# the pressure scheme rebuilds too: its solver holds other fields
+GEOMETRY = {"baffle": "baffle.enabled", "dp": "resolution.dp", "depth": "fluid.depth", "scheme": "time.scheme"}
 COLOURS = ("velocity", "vorticity", "pressure")
 MAX_AMPLITUDE_FACTOR = 4.0  # the grid is sized for amplitudes up to this times the scene's
 SERIES_POINTS = 4000  # probe samples kept for the live plot
@@ -83,7 +87,8 @@ class Controller:
         self._sample()
 
     def rebuild(self, **changes) -> None:
-        """Change the geometry (baffle=True, dp=0.01, depth=0.5): new particles from t = 0.
+        """Change the geometry (baffle=True, dp=0.01, depth=0.5) or the scheme (scheme="dfsph"):
+        a new solver from t = 0.
 
         The current models and numbers are kept; everything else starts again.
         """
@@ -236,6 +241,12 @@ class Controller:
 
     def numbers(self) -> dict[str, float]:
         return {name: float(self.settings[key]) for name, key in NUMBERS.items()}
+
+    def scheme_numbers(self) -> list[str]:
+        """The numbers that apply under the current scheme, in NUMBERS' order."""
+        other = {n for scheme, names in SCHEME_NUMBERS.items() if scheme != self.settings["time.scheme"]
+                 for n in names}
+        return [name for name in NUMBERS if name not in other]
 
     def models(self) -> dict[str, str]:
         return {name: self.settings[_key(name)] for name in SWITCHES}

@@ -49,7 +49,7 @@ class ParticleColours:
 
     @ti.kernel
     def _values(self, quantity: ti.template(), kernel: ti.template()):
-        ps, grid, prm = self.solver.particles, self.solver.grid, self.solver.interaction.prm
+        ps, grid, prm = self.solver.particles, self.solver.grid, self.solver.prm
         for a in range(ps.n):
             value = 0.0
             if ps.state.kind[a] == FLUID:

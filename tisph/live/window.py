@@ -20,10 +20,10 @@ import taichi as ti
 
 from ..config import PARAM_BY_KEY, ConfigError
 from ..render.quantities import QUANTITIES, auto_limit
-from .controller import COLOURS, GEOMETRY, NUMBERS, SWITCHES, Controller, _key
+from .controller import COLOURS, GEOMETRY, NUMBERS, SCHEME_NUMBERS, SWITCHES, Controller, _key
 from .draw import ParticleColours
 
-SIZE = (1280, 760)
+SIZE = (1280, 784)
 PANEL_X = 0.66  # GUI panels start here and reach the right edge (fractions of the window)
 PANEL_W = 1.0 - PANEL_X
 TANK_AREA = (0.0, 0.30, 0.655, 1.0)  # x0, y0, x1, y1 of the canvas (y up) for the tank
@@ -50,7 +50,7 @@ def panel_px(rows: int, lines: int = 0) -> int:
 
 
 # name, widget rows, text lines; stacked from the top of the window
-PANELS = (("Models", len(SWITCHES), 0), ("Numbers (no recompile)", len(NUMBERS), 0),
+PANELS = (("Models", len(SWITCHES), 0), ("Numbers (no recompile)", len(NUMBERS) - len(SCHEME_NUMBERS["dfsph"]), 0),
           ("Geometry (rebuilds the particles)", len(GEOMETRY) + 1, 0), ("Run", 5, RUN_LINES))
 
 # The sliders take their ranges from the parameter table (`tisph.config.PARAMS`).  Where the
@@ -61,6 +61,7 @@ UI_BOUNDS = {
     "alpha": (None, 0.5), "nu": (None, 1e-2), "delta": (None, 0.5), "cs": (None, 0.5),
     "cfl": (0.05, None), "coefsound": (5.0, 40.0), "amplitude": (None, None), "period": (0.3, 3.0),
     "dp": (0.004, 0.05), "depth": (0.05, None),
+    "density_tolerance": (1e-4, 0.01), "divergence_tolerance": (1e-3, 0.1),
 }
 PRESSURE = "pressure"
 
@@ -140,7 +141,8 @@ class LiveWindow:
         self.plot_span = 0.0
         self.linear_shown = False
         self.geometry = {"baffle": controller.settings["baffle.enabled"], "dp": controller.settings.dp,
-                         "depth": controller.settings["fluid.depth"]}
+                         "depth": controller.settings["fluid.depth"],
+                         "dfsph": controller.settings["time.scheme"] == "dfsph"}
 
     # -- one frame -----------------------------------------------------------
     def frame(self) -> None:
@@ -194,7 +196,7 @@ class LiveWindow:
                     self._skip = c.set_model(switch, nxt)
         with gui.sub_window(*numbers_box) as w:
             numbers, caps = c.numbers(), slider_caps(c)
-            for name in NUMBERS:
+            for name in c.scheme_numbers():
                 if c.motion is None and name in ("amplitude", "period"):
                     continue
                 lo, hi = STATIC_RANGES[name] if name in STATIC_RANGES else slider_range(name, caps[name])
@@ -206,8 +208,10 @@ class LiveWindow:
             g["baffle"] = w.checkbox("baffle", g["baffle"])
             g["dp"] = self._slider(w, "dp (m)", g["dp"], *STATIC_RANGES["dp"])
             g["depth"] = self._slider(w, "depth (m)", g["depth"], *slider_range("depth", caps["depth"]))
+            g["dfsph"] = w.checkbox("dfsph (divergence-free)", g["dfsph"])
             if w.button("rebuild"):
-                self._apply(lambda: c.rebuild(baffle=g["baffle"], dp=g["dp"], depth=g["depth"]))
+                self._apply(lambda: c.rebuild(baffle=g["baffle"], dp=g["dp"], depth=g["depth"],
+                                              scheme="dfsph" if g["dfsph"] else "wcsph"))
         with gui.sub_window(*run_box) as w:
             if w.button("resume" if c.paused else "pause"):
                 c.toggle_pause()
