@@ -151,7 +151,7 @@ PARAMS: tuple[Param, ...] = (
       doc="dfsph: the density solve stops at this mean |rho - rho0| / rho0, and none above 10x"),
     P("dfsph", "divergence_tolerance", float, 0.01, "1/s", 0.0, None, low_open=True,
       doc="dfsph: the divergence solve stops at this mean |D rho / Dt| / rho0, and none above 10x"),
-    P("dfsph", "max_iterations", int, 100, "", 2, 10000, doc="dfsph: iteration cap of each solve"),
+    P("dfsph", "max_iterations", int, 200, "", 2, 10000, doc="dfsph: iteration cap of each solve"),
     P("output", "interval", float, 0.01, "s", 0.0, None, low_open=True, doc="probe row interval"),
     P("output", "snapshot_interval", float, 0.0, "s", 0.0, None,
       doc="HDF5 particle snapshot interval; 0 writes none"),

@@ -5,7 +5,7 @@ import math
 
 from .config import Settings
 from .forces import Interaction
-from .models import Models, viscosity
+from .models import viscosity
 from .motion import Motion
 from .solver_base import SolverBase
 from .stepping.integrators import Integrator, Symplectic, Verlet
@@ -73,13 +73,7 @@ class Solver(SolverBase):
         (one compile per new combination, cached after): never through an attribute
         read by ti.static, which would keep the first compiled branch.
         """
-        from .config import PARAM_BY_KEY
-
-        values = dict(self.settings.values)
-        for name, value in choices.items():
-            values[f"physics.{name}"] = PARAM_BY_KEY[f"physics.{name}"].check(value, "")
-        self.settings.values = values
-        self.models = Models.from_settings(self.settings)
+        self._choose_models(choices)
         self.interaction.allocate_for(self.models)
         self._forces_fresh = False
 

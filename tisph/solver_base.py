@@ -141,6 +141,17 @@ class SolverBase:
         """The mass of a particle: rho0 dx dz, the lattice cell's (scene.InitialParticles.mass)."""
         return self.initial.mass(self.settings["physics.rho0"])
 
+    def _choose_models(self, choices: dict[str, str]) -> None:
+        """Record model choices by name (kernel="cubic") in the settings and `models`; each
+        scheme then allocates what the new combination needs (`set_models`)."""
+        from .config import PARAM_BY_KEY
+
+        values = dict(self.settings.values)
+        for name, value in choices.items():
+            values[f"physics.{name}"] = PARAM_BY_KEY[f"physics.{name}"].check(value, "")
+        self.settings.values = values
+        self.models = Models.from_settings(self.settings)
+
     def set_number(self, name: str, value: float) -> None:
         """Change a runtime number (alpha, delta, ...) between steps; nothing recompiles."""
         self.prm.set(**{name: value})

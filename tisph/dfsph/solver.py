@@ -128,14 +128,7 @@ class DfsphSolver(SolverBase):
 
     def set_models(self, **choices: str) -> None:
         """Switch models by name (as `Solver.set_models`); the pressure solve has none to switch."""
-        from ..config import PARAM_BY_KEY
-        from ..models import Models
-
-        values = dict(self.settings.values)
-        for name, value in choices.items():
-            values[f"physics.{name}"] = PARAM_BY_KEY[f"physics.{name}"].check(value, "")
-        self.settings.values = values
-        self.models = Models.from_settings(self.settings)
+        self._choose_models(choices)
         self.passes.allocate_for(self.models)
 
     def set_integrator(self, name: str) -> None:

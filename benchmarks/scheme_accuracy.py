@@ -1,0 +1,81 @@
+"""Issue 19's accuracy table: DFSPH against a fine WCSPH run, 0-6 s, both variation-1 scenes.
+
+    python benchmarks/scheme_accuracy.py collect SWEEP_DIR SCENE   # keep a finished DFSPH sweep in docs/data/dfsph/SCENE
+    python benchmarks/scheme_accuracy.py report                    # the table of docs/dfsph.md
+
+For each scene (variation 1 with and without the baffle) the reference is the WCSPH ladder's
+dp = 0.008 run (docs/data/convergence/SCENE/dp_0.008, 0-6 s).  Every kept DFSPH case and
+every coarser WCSPH ladder run is scored on the wave probe `eta` and the wall pressure
+`p_low`: RMS difference from the reference over 0-6 s, and p_low's row-to-row change (its
+acoustic noise).  The wall time is each run's stepping (summary.json's wall_s); the WCSPH
+ladder's ran with the cores shared (docs/convergence.md), so its times are no speed figures.
+"""
+from __future__ import annotations
+
+import csv
+import json
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from benchmarks.convergence import keep  # noqa: E402
+from benchmarks.speed_accuracy import row_to_row  # noqa: E402
+from tisph.analysis import scoring  # noqa: E402
+from tisph.analysis.convergence import difference_rms  # noqa: E402
+
+DATA = ROOT / "docs" / "data" / "dfsph"
+LADDER = ROOT / "docs" / "data" / "convergence"
+SCENES = ("sloshing_v1", "sloshing_v1_baffle")
+WINDOW = (0.0, 6.0)
+
+
+def collect(sweep: Path, scene: str) -> None:
+    rows = [r for r in csv.DictReader((sweep / "sweep.csv").open()) if r["status"] in ("ok", "unstable")]
+    for r in rows:
+        run = Path(r["dir"])
+        keep(run, DATA / scene / f"dp_{float(r['resolution.dp']):g}", json.loads((run / "summary.json").read_text()))
+
+
+def score(run: Path, ref: dict) -> dict:
+    summary = json.loads((run / "summary.json").read_text())
+    cols = scoring.read_columns(run / "probes.csv")
+    return {"scheme": summary.get("scheme", "wcsph"), "dp": float(summary["dp"]), "status": summary["status"],
+            "wall_s": float(summary["wall_s"]), "steps": int(summary["steps"]),
+            "eta": difference_rms(cols["t"], cols["eta"], ref["t"], ref["eta"], WINDOW),
+            "p_low": difference_rms(cols["t"], cols["p_low"], ref["t"], ref["p_low"], WINDOW),
+            "noise": row_to_row(cols["t"], cols["p_low"], WINDOW)}
+
+
+def report() -> None:
+    print("| scene | scheme | dp (m) | steps | wall (s) | eta RMS against WCSPH dp 0.008, 0-6 s (mm) | "
+          "p_low RMS against it (Pa) | p_low row to row (Pa) |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    for scene in SCENES:
+        ref_dir = LADDER / scene / "dp_0.008"
+        ref = scoring.read_columns(ref_dir / "probes.csv")
+        runs = sorted(LADDER.glob(f"{scene}/dp_*"), key=lambda p: -float(p.name[3:]))
+        runs = [p for p in runs if float(p.name[3:]) > 0.008] + sorted((DATA / scene).glob("dp_*"),
+                                                                      key=lambda p: -float(p.name[3:]))
+        rows = [score(p, ref) for p in runs]
+        ref_noise = row_to_row(ref["t"], ref["p_low"], WINDOW)
+        print(f"| {scene} | wcsph (reference) | 0.008 | | | 0 | 0 | {ref_noise:.0f} |")
+        for r in rows:
+            print(f"| {scene} | {r['scheme']} | {r['dp']:g} | {r['steps']:,} | {r['wall_s']:.0f} | "
+                  f"{r['eta'] * 1e3:.2f} | {r['p_low']:.0f} | {r['noise']:.0f} |")
+
+
+def main(argv: list[str]) -> int:
+    if argv[:1] == ["collect"] and len(argv) == 3:
+        collect(Path(argv[1]), argv[2])
+    elif argv == ["report"]:
+        report()
+    else:
+        print(__doc__, file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main(sys.argv[1:]))
