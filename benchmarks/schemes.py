@@ -23,7 +23,7 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=4)
     args = ap.parse_args()
     from tisph.config import load_settings
-    from tisph.solver_base import new_solver
+    from tisph.schemes import new_solver
 
     solvers = {}
     for scheme in ("wcsph", "dfsph"):

@@ -61,7 +61,8 @@ def shared_solver(settings, **options):
     need a new solver's state, not its identity (`tests/test_restart.py` checks that a
     restarted solver runs as a new one of its settings, to the bit): a second call restarts
     the solver the first returned.  A given `motion` object cannot be shared."""
-    from tisph.solver_base import RESTART_KEYS, new_solver
+    from tisph.schemes import new_solver
+    from tisph.solver_base import RESTART_KEYS
 
     assert "motion" not in options, "a solver with its own motion object is not shared"
     shape = {k: v for k, v in settings.values.items() if k not in RESTART_KEYS | {"time.t_end"}}
@@ -81,7 +82,7 @@ def shared_run_solvers(monkeypatch):
     """In-process `tisph run`s (tisph.runner) on CPU in f64 take their solver from
     `shared_solver` too, as any test does."""
     from tisph import runner
-    from tisph.solver_base import new_solver
+    from tisph.schemes import new_solver
 
     def shared_or_new(settings, arch="cpu", precision="f64"):
         if (arch, precision) == backend.current() == ("cpu", "f64"):

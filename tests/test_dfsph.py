@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from tisph.dfsph.solver import DfsphSolver
-from tisph.solver_base import new_solver
+from tisph.schemes import new_solver
 
 DEPTH = 0.2
 ZS = (0.03, 0.1)

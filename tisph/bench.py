@@ -132,7 +132,7 @@ def bench_one(scene: str, dp: float, steps: int, arch: str = "cpu", precision: s
 
     from . import backend
     from .snapshots import SnapshotWriter
-    from .solver_base import new_solver
+    from .schemes import new_solver
 
     backend.init(arch, precision)
     s = load_settings(scene, {**(overrides or {}), "resolution.dp": dp})

@@ -9,12 +9,12 @@ from __future__ import annotations
 
 import difflib
 import math
-import os
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .memory import memory_problem
 from .models import DensityDiffusion, Eos, Kernel, Scheme, Turbulence, Viscosity, words
 
 
@@ -142,10 +142,8 @@ PARAMS: tuple[Param, ...] = (
       doc="dt floor = coefdtmin h / c0"),
     P("time", "integrator", str, "symplectic", choices=("symplectic", "verlet"), doc="time integration"),
     P("time", "verlet_steps", int, 40, "", 1, None, doc="Verlet: a plain Euler step every this many steps"),
-    P("dfsph", "cfl", float, 0.4, "", 0.0, 1.0, low_open=True,
-      doc="dfsph: dt = cfl dp / max |v| (Courant number on the flow speed)"),
-    P("dfsph", "wave_cfl", float, 0.5, "", 0.0, None, low_open=True,
-      doc="dfsph: dt <= wave_cfl dp / sqrt(g fluid.depth), a Courant number on the long-wave speed"),
+    P("dfsph", "cfl", float, 0.4, "", 0.0, 1.0, low_open=True, doc="dfsph: dt <= cfl dp / max |v|"),
+    P("dfsph", "wave_cfl", float, 0.5, "", 0.0, None, low_open=True, doc="dfsph: dt <= wave_cfl dp/sqrt(g depth)"),
     P("dfsph", "dt_max", float, 0.005, "s", 0.0, None, low_open=True, doc="dfsph: the largest time step"),
     P("dfsph", "density_tolerance", float, 0.001, "", 0.0, 1.0, low_open=True,
       doc="dfsph: the density solve stops at this mean |rho - rho0| / rho0, and none above 10x"),
@@ -363,45 +361,17 @@ def check_consistency(s: Settings, where: str = "") -> None:
         if L < 8 * s.h:
             raise ConfigError(f"{where}domain.periodic_x = true: tank.length = {L:g} must be at least "
                               f"4 cells of 2h = {2 * s.h:g}")
-    if v["time.scheme"] == "dfsph":
-        layers = math.ceil((2.0 * s.h - 0.5 * dp) / dp - 1e-9)  # a wall as deep as the support of fluid beside it
-        if v["boundary.layers"] < layers:
-            raise ConfigError(f"{where}boundary.layers = {v['boundary.layers']}: time.scheme = 'dfsph' needs walls "
-                              f"as deep as the kernel support 2h, at least {layers} layers")
+    layers = math.ceil((2.0 * s.h - 0.5 * dp) / dp - 1e-9)  # a wall as deep as the support of fluid beside it
+    if v["time.scheme"] == "dfsph" and v["boundary.layers"] < layers:
+        raise ConfigError(f"{where}boundary.layers = {v['boundary.layers']}: time.scheme = 'dfsph' needs walls "
+                          f"as deep as the kernel support 2h, at least {layers} layers")
     if v["motion.type"] == "file" and not v["motion.file"]:
         raise ConfigError(f"{where}motion.file: required when motion.type = 'file'")
-    check_memory(s, where)
+    problem = memory_problem(s)
+    if problem:
+        raise ConfigError(f"{where}{problem}")
     for p in s.probes:
         inside_z = 0.0 <= p.z <= H
         if not (0.0 <= p.x <= L) or not inside_z:
             raise ConfigError(f"{where}probe {p.name!r} at (x={p.x:g}, z={p.z:g}): outside the tank "
                               f"[0, {L:g}] x [0, {H:g}]")
-
-
-BYTES_PER_PARTICLE = 260  # f64 fields, sort buffer included (summary.json reports the real figure)
-
-
-def estimated_particles(s: Settings) -> int:
-    v = s.values
-    dp, layers = s.dp, v["boundary.layers"]
-    fluid = (s.fluid_x_max - v["fluid.x_min"]) * v["fluid.depth"] / dp ** 2
-    perimeter = 2 * (v["tank.length"] + v["tank.height"]) + 8 * layers * dp
-    return int(fluid + perimeter * layers / dp)
-
-
-def physical_memory() -> int | None:
-    try:
-        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    except (ValueError, OSError, AttributeError):
-        return None
-
-
-def check_memory(s: Settings, where: str = "") -> None:
-    """Refuse a dp so small that the particles would not fit in memory, before allocating."""
-    n = estimated_particles(s)
-    need = n * BYTES_PER_PARTICLE
-    have = physical_memory()
-    if n >= 2 ** 31 - 1 or (have is not None and need > 0.8 * have):
-        have_text = f"; this machine has {have / 2 ** 30:.1f} GiB" if have else ""
-        raise ConfigError(f"{where}resolution.dp = {s.dp:g}: about {n:.3g} particles would need "
-                          f"{need / 2 ** 30:.1f} GiB{have_text}")

@@ -28,7 +28,7 @@ from .config import Probe, Settings
 from .files import source_hash, write_atomic
 from .snapshots import (CHECKPOINT, SNAPSHOTS, XDMF, SnapshotError, SnapshotWriter, load_checkpoint,
                         save_checkpoint)
-from .solver_base import new_solver
+from .schemes import new_solver
 
 RUN_FILES = ("probes.csv", "summary.json", SNAPSHOTS, CHECKPOINT)
 EPS = 1e-12

@@ -2,8 +2,8 @@
 the tank motion, the clock and the run's status (`SolverBase`).
 
 The schemes subclass it: `tisph.solver.Solver` (weakly compressible SPH) and
-`tisph.dfsph.solver.DfsphSolver` (divergence-free SPH); `new_solver` picks one by the
-scene's `time.scheme`.
+`tisph.dfsph.solver.DfsphSolver` (divergence-free SPH); `tisph.schemes.new_solver` picks one
+by the scene's `time.scheme`.
 """
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from . import archs, backend
 from .config import Settings
 from .forces import RuntimeParams
 from .grid import Grid
-from .models import Models, Scheme, turbulence
+from .models import Models, turbulence
 from .motion import Motion, motion_from_settings
 from .particles import Particles
 from .probes import ProbeSet
@@ -230,13 +230,3 @@ class SolverBase:
         keep = d["pid"] >= self.particles.n_boundary
         return {k: a[keep] for k, a in d.items()}
 
-
-def new_solver(settings: Settings, arch: str = "cpu", precision: str = "f64", **options) -> SolverBase:
-    """The solver of the scene's `time.scheme`, with `options` as its constructor takes them."""
-    if settings["time.scheme"] == Scheme.DFSPH:
-        from .dfsph.solver import DfsphSolver
-
-        return DfsphSolver(settings, arch, precision, **options)
-    from .solver import Solver
-
-    return Solver(settings, arch, precision, **options)

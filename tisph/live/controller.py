@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from ..config import PARAM_BY_KEY, ConfigError, Settings, settings_from_dict
 from ..models import Models
 from ..analysis.linear_sloshing import LinearSloshing
-from ..solver_base import new_solver
+from ..schemes import new_solver
 from ..stepping.stepper import STEPS_PER_LAUNCH
 from .motion import AdjustableSinusoid
 

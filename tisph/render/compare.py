@@ -52,7 +52,7 @@ def state_of(source: Source, at: float, arch: str, precision: str, progress_stre
         return FlowState.from_snapshot(file_attrs, snap_attrs, arrays, h5)
     from ..motion import motion_from_settings
     from ..runner import EPS, Progress
-    from ..solver_base import new_solver
+    from ..schemes import new_solver
 
     motion_from_settings(source.settings)  # a bad motion file is an input error: before the solver is built
     solver = new_solver(source.settings, arch=arch, precision=precision)
