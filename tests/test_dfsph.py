@@ -189,3 +189,22 @@ def test_tisph_run_under_dfsph_writes_its_figures(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "boundary.layers = 1" in err[0] and "at least 3 layers" in err[0]
     assert not (tmp_path / "thin").exists()
+
+
+def test_a_too_loose_tolerance_is_flagged_with_the_dfsph_cure(tmp_path):
+    """Tolerances of 2 % and 0.5 /s let the shaken column compress by more than 3 %: the run
+    ends ok, with a warning that names the tolerances (not WCSPH's sound speed)."""
+    import json
+
+    from test_bad_input import BASE
+
+    from tisph.cli import main
+
+    scene = tmp_path / "scene.toml"
+    scene.write_text(BASE)
+    assert main(["run", str(scene), "--out", str(tmp_path / "out"), "--t-end", "0.5", "--set", "time.scheme=dfsph",
+                 "--set", "dfsph.density_tolerance=0.02", "--set", "dfsph.divergence_tolerance=0.5"]) == 0
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["status"] == "ok" and summary["max_density_error"] > 0.03
+    assert len(summary["warnings"]) == 1 and "dfsph.density_tolerance" in summary["warnings"][0]
+    assert "coefsound" not in summary["warnings"][0]
