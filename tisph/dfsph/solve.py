@@ -280,12 +280,6 @@ class PressureSolve:
         return done
 
     @ti.kernel
-    def shift(self, q_v: ti.template(), q: ti.template(), sign: float):
-        """q_v += sign q, over every particle (the divergence solve's warm start, `DfsphSolver.step`)."""
-        for a in range(self.ps.n):
-            q_v[a] += sign * q[a]
-
-    @ti.kernel
     def finish(self, dt: float):
         """The fluid takes the push of the solved q: v -= dt u(q) (`u` holds it)."""
         ps = self.ps

@@ -6,7 +6,7 @@ factor are fresh:
 1. the non-pressure accelerations (gravity, viscosity, turbulence) and the time step from
    the flow (`stepping.rules.flow_time_step`); v* = v + dt a;
 2. the density solve (`solve.PressureSolve`, from the last step's pressure): the pressure
-   whose push leaves a predicted mean compression within `dfsph.density_tolerance`;
+   whose push leaves a predicted mean density error within `dfsph.density_tolerance`;
 3. x += dt v; the walls move with the tank; failed fluid particles are excluded;
 4. a neighbour sort, then the list, density and factor at the new positions;
 5. the divergence solve: the pressure whose push leaves a mean D rho / Dt within
@@ -39,7 +39,6 @@ WORST = 10.0  # a solve also goes on while one particle's error is above this ma
 # pass, keeps its negative pressures (without them, as Bender & Koschier's one-sided update,
 # p_low's error against the dp 0.005 WCSPH run grew from 233 to 1088 Pa at dp 0.02, 0-3 s).
 DENSITY_PASSES = 3
-PREDICT = False
 TANK_DT = 1e-5  # s: the tank's acceleration as a central difference of its velocity
 
 
@@ -223,15 +222,11 @@ class DfsphSolver(SolverBase):
         if not math.isfinite(dt) or dt <= 0.0:
             return self._fail("the time step is not finite (the velocities blew up)")
         p.accelerate(dt)
-        if PREDICT:
-            self.solver.shift(ps.state.q_v, ps.state.q, 1.0)
         if not self._solve("density", dt, ps.state.q, False, s["dfsph.density_tolerance"]):
             self._back_to_level_n()
             return self._fail(f"the density solve did not converge: mean density error "
                               f"{100 * self.last_error['density']:.3g}% after {s['dfsph.max_iterations']} "
                               "iterations (raise dfsph.max_iterations, or lower dfsph.cfl or dfsph.dt_max)")
-        if PREDICT:
-            self.solver.shift(ps.state.q_v, ps.state.q, -1.0)
         n_new = self.integrator.drift(dt, motion.position(t + dt), motion.velocity(t + dt))
         if n_new and not self._exclusions_allowed():
             self._back_to_level_n()
@@ -258,7 +253,7 @@ class DfsphSolver(SolverBase):
 
     # -- measuring ----------------------------------------------------------
     def measure(self) -> list[float]:
-        """Probe values at the current time; the pressure is that of the last density solve."""
+        """Probe values at the current time; the pressure is that of the last step's two solves."""
         if not self._fresh:
             self._refresh()
         self.passes.pressure(self.particles.state.q, self.particles.state.q_v)
