@@ -97,23 +97,23 @@ class PressureSolve:
 
     @ti.func
     def _diagonal(self, a):
-        """A_aa = rho_a / alpha_a (see the module), and a wall's regularisation on top."""
-        d = self.ps.state.rho[a] / self.lists.alpha[a]
-        if self.ps.state.kind[a] != FLUID:
-            d *= 1.0 + WALL_REGULARISATION
-        return d
+        """A_aa = rho_a / alpha_a (see the module)."""
+        return self.ps.state.rho[a] / self.lists.alpha[a]
 
     @ti.func
     def _inverse_diagonal(self, a):
-        """The Jacobi preconditioner: 1 / diagonal of A_aa plus the walls' regularisation."""
-        return 1.0 / self._diagonal(a)
+        """The Jacobi preconditioner: 1 / A_aa, with a wall's regularisation on A_aa."""
+        d = self._diagonal(a)
+        if self.ps.state.kind[a] != FLUID:
+            d *= 1.0 + WALL_REGULARISATION
+        return 1.0 / d
 
     @ti.func
     def _apply(self, a, u: ti.template(), x: ti.template()):
-        """(A x)_a of an active particle from u = u(x), with the walls' regularisation."""
+        """(A x)_a of an active particle from u = u(x), with a wall's regularisation."""
         ax = self._rate(a, u)
         if self.ps.state.kind[a] != FLUID:
-            ax += WALL_REGULARISATION * self.ps.state.rho[a] / self.lists.alpha[a] * x[a]
+            ax += WALL_REGULARISATION * self._diagonal(a) * x[a]
         return ax
 
     # -- one solve --------------------------------------------------------------
