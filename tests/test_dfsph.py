@@ -106,7 +106,7 @@ def test_the_density_solve_meets_its_constraint_in_a_numpy_transcription(small_s
     on = alpha > 0.0
     assert np.allclose(np.diag(A)[on & fluid], (st["rho"] / np.where(on, alpha, 1.0))[on & fluid], rtol=1e-9)
 
-    p.non_pressure(solver.models, 0.0)
+    p.non_pressure(solver.models)
     dt = solver.flow_time_step()
     p.accelerate(dt)
     tolerance = solver.settings["dfsph.density_tolerance"]

@@ -141,10 +141,9 @@ class PressurePasses:
             self.tau[a] = tau
 
     @ti.kernel
-    def non_pressure(self, models: ti.template(), tank_a: float):
-        """Each fluid particle's acceleration from gravity, the viscosity model, the turbulence
-        stress, into `acc`; max |v| and max |acc| into
-        `v_max`, `acc_max`.  `tank_a`: the tank's acceleration d^2 S / dt^2 now."""
+    def non_pressure(self, models: ti.template()):
+        """Each fluid particle's acceleration from gravity, the viscosity model and the turbulence
+        stress into `acc`; max |v| and max |acc| into `v_max`, `acc_max`."""
         ps = self.ps
         consts = pair_constants(self.prm, models)
         h, m, eta2, c0 = consts[C.H], consts[C.M], consts[C.ETA2], consts[C.C0]

@@ -39,7 +39,6 @@ WORST = 10.0  # a solve also goes on while one particle's error is above this ma
 # pass, keeps its negative pressures (without them, as Bender & Koschier's one-sided update,
 # p_low's error against the dp 0.005 WCSPH run grew from 233 to 1088 Pa at dp 0.02, 0-3 s).
 DENSITY_PASSES = 3
-TANK_DT = 1e-5  # s: the tank's acceleration as a central difference of its velocity
 
 
 @ti.data_oriented
@@ -217,7 +216,7 @@ class DfsphSolver(SolverBase):
         s, p, ps, motion, t = self.settings, self.passes, self.particles, self.motion, self.t
         if self.models.turbulent:
             p.stress(self.models)
-        p.non_pressure(self.models, (motion.velocity(t + TANK_DT) - motion.velocity(t - TANK_DT)) / (2 * TANK_DT))
+        p.non_pressure(self.models)  # in the world frame: the walls move, no inertial force
         dt = self.flow_time_step()
         if not math.isfinite(dt) or dt <= 0.0:
             return self._fail("the time step is not finite (the velocities blew up)")
