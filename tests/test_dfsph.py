@@ -147,10 +147,35 @@ def test_the_scheme_switch_changes_the_run_and_switching_back_restores_it(small_
 
     wcsph = run(shared_solver(small_settings(**SHAKEN, probes=PROBES)), 200)
     dfsph = run(new_solver(small_settings(**SHAKEN, **DFSPH, probes=PROBES)), 20)
-    assert dfsph[0] > 20 * wcsph[0] / 200  # a step 10x and more WCSPH's
+    assert dfsph[0] / 20 > 10 * wcsph[0] / 200  # a step 10x and more WCSPH's
     assert not np.allclose(dfsph[1], wcsph[1])
     again = run(shared_solver(small_settings(**SHAKEN, probes=PROBES)), 200)
     assert again[0] == wcsph[0] and np.array_equal(again[1], wcsph[1])
+
+
+def test_a_restarted_dfsph_solver_runs_as_a_new_one_to_the_bit(small_settings):
+    """`restart()` and `restart(settings)` (other numbers and tolerances, then the first ones
+    again): the hydrostatic warm start, the figures and the state come back, so the tests'
+    shared solvers (conftest.py) give a new solver's run."""
+    def run(solver):
+        for _ in range(15):
+            assert solver.step(), solver.reason
+        return solver.fluid_state()["x"], solver.particles.state.q.to_numpy(), solver.figures()
+
+    first = small_settings(**DFSPH, **SHAKEN)
+    solver = new_solver(first)
+    x, q, figures = run(solver)
+    solver.restart()
+    again = run(solver)
+    assert np.array_equal(again[0], x) and np.array_equal(again[1], q) and again[2] == figures
+    other = small_settings(**SHAKEN, time={"scheme": "dfsph"}, physics={"alpha": 0.05},
+                           dfsph={"density_tolerance": 1e-4})
+    assert solver.can_restart_as(other)
+    solver.restart(other)
+    assert not np.array_equal(run(solver)[0], x)
+    solver.restart(small_settings(**DFSPH, **SHAKEN))
+    back = run(solver)
+    assert np.array_equal(back[0], x) and np.array_equal(back[1], q) and back[2] == figures
 
 
 def test_a_solve_that_cannot_converge_stops_the_run_with_its_reason(small_settings):

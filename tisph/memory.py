@@ -3,7 +3,9 @@ from __future__ import annotations
 
 import os
 
-BYTES_PER_PARTICLE = 260  # f64 fields, sort buffer included (summary.json reports the real figure)
+# f64 fields, sort buffer included (summary.json reports the real figure): WCSPH, and DFSPH with
+# its neighbour list (842 B measured at dp = 0.02 and 0.008, `tisph bench`)
+BYTES_PER_PARTICLE = {"wcsph": 260, "dfsph": 850}
 
 
 def estimated_particles(s) -> int:
@@ -25,7 +27,7 @@ def physical_memory() -> int | None:
 def memory_problem(s) -> str | None:
     """Why a dp is too small for the particles to fit in memory (or in a 32-bit index), or None."""
     n = estimated_particles(s)
-    need = n * BYTES_PER_PARTICLE
+    need = n * BYTES_PER_PARTICLE[s.values["time.scheme"]]
     have = physical_memory()
     if n >= 2 ** 31 - 1 or (have is not None and need > 0.8 * have):
         have_text = f"; this machine has {have / 2 ** 30:.1f} GiB" if have else ""

@@ -17,7 +17,7 @@ EXCLUDED = -1  # a fluid particle taken out of the computation (DualSPHysics' Pa
 
 def state_type(real, extra: tuple[str, ...] = ()):
     """The permuted members; `extra` names more scalars a scheme keeps per particle across
-    sorts (DFSPH's stiffness)."""
+    sorts (DFSPH's two pressures q = p / rho^2)."""
     vec2 = ti.types.vector(2, real)
     return ti.types.struct(x=vec2, v=vec2, rho=real, x_n=vec2, v_n=vec2, rho_n=real,
                            kind=ti.i32, pid=ti.i32, **{name: real for name in extra})

@@ -31,7 +31,9 @@ RESTART_KEYS = frozenset("""scene.name scene.description physics.rho0 physics.gr
     physics.coefsound physics.kernel physics.eos physics.viscosity physics.alpha physics.visco_bound_factor
     physics.nu physics.turbulence physics.cs physics.ci physics.body_force_x physics.density_diffusion
     physics.delta time.cfl time.coefdtmin time.integrator time.verlet_steps output.interval
-    output.snapshot_interval output.checkpoint_interval domain.rho_min domain.rho_max domain.excluded_max""".split())
+    output.snapshot_interval output.checkpoint_interval domain.rho_min domain.rho_max domain.excluded_max
+    dfsph.cfl dfsph.wave_cfl dfsph.dt_max dfsph.density_tolerance dfsph.divergence_tolerance
+    dfsph.max_iterations""".split())
 
 
 class SolverBase:

@@ -64,8 +64,8 @@ class PressurePasses:
 
     @ti.kernel
     def neighbours(self, models: ti.template()) -> ti.i32:
-        """List the partners, sum rho and alpha, and set p (fluid); returns how many fluid
-        particles had more partners than the list holds."""
+        """List the partners, sum rho and alpha; returns how many particles had more partners
+        than the list holds."""
         ps, grid = self.ps, self.grid
         consts = pair_constants(self.prm, models)
         h, m, inv_h, a_h2, support2 = consts[C.H], consts[C.M], consts[C.INV_H], consts[C.A_H2], consts[C.SUPPORT2]
@@ -117,6 +117,7 @@ class PressurePasses:
             else:
                 ps.inv_rho[a] = 1.0 / rho0
                 ps.p[a] = 0.0
+                self.alpha[a] = 0.0
             self.count[a] = n_a
         return overflow
 

@@ -165,8 +165,8 @@ class PressureSolve:
 
     @ti.func
     def _release(self, q: ti.template()):
-        """Take the particles whose q came out negative (tension) off the set, at q = 0, and
-        restart from there; returns how many."""
+        """Take the particles whose q came out negative (tension) off the set, at q = 0; returns
+        how many (a solve then restarts from there, `_restart`)."""
         ps = self.ps
         released = 0
         ti.loop_config(serialize=self.serial)
@@ -177,8 +177,6 @@ class PressureSolve:
                 released += 1
                 if ps.state.kind[a] == FLUID:
                     self.n_active[None] -= 1
-        if released > 0:
-            self._restart(q)
         return released
 
     @ti.func
@@ -249,11 +247,15 @@ class PressureSolve:
         return self._measure(scale)
 
     @ti.kernel
-    def release(self, q: ti.template(), scale: float) -> ti.i32:
-        """`_release` as a launch of its own; the mean error after it is in `error`."""
-        released = self._release(q)
-        self._measure(scale)
-        return released
+    def release(self, q: ti.template()) -> ti.i32:
+        """`_release` as a launch of its own."""
+        return self._release(q)
+
+    @ti.kernel
+    def restart(self, q: ti.template(), scale: float) -> float:
+        """`_restart` as a launch of its own (its loops parallel); returns the mean error."""
+        self._restart(q)
+        return self._measure(scale)
 
     @ti.kernel
     def solve(self, dt: float, q: ti.template(), divergence: ti.template(), scale: float, tolerance: float,
@@ -274,6 +276,7 @@ class PressureSolve:
             left -= 1
             if left > 0:
                 if self._release(q) > 0:
+                    self._restart(q)
                     error = self._measure(scale)
                 else:
                     left = 0

@@ -124,6 +124,11 @@ class DfsphSolver(SolverBase):
         super().load_state(saved)
         self._fresh = False
 
+    def warm_up(self) -> None:
+        """`SolverBase.warm_up`, and the solves' figures cleared of its steps."""
+        super().warm_up()
+        self._clear_figures()
+
     def set_models(self, **choices: str) -> None:
         """Switch models by name (as `Solver.set_models`); the pressure solve has none to switch."""
         self._choose_models(choices)
@@ -186,9 +191,9 @@ class DfsphSolver(SolverBase):
                 while (error > tolerance or solve.worst[None] > worst) and done < cap:
                     error = solve.iterate(q, scale)
                     done += 1
-                if not left or not solve.release(q, scale):
+                if not left or not solve.release(q):
                     break
-                error = float(solve.error[None])
+                error = solve.restart(q, scale)
         solve.finish(dt)
         counts = self.iterations[name]
         counts[0], counts[1], counts[2] = counts[0] + 1, counts[1] + done, max(counts[2], done)
@@ -231,6 +236,7 @@ class DfsphSolver(SolverBase):
             self._back_to_level_n()
             return False
         if not self._refresh():
+            self._back_to_level_n()
             return False
         if not self._solve("divergence", dt, ps.state.q_v, True, s["dfsph.divergence_tolerance"]):
             self._back_to_level_n()
@@ -238,6 +244,7 @@ class DfsphSolver(SolverBase):
                               f"{self.last_error['divergence']:.3g} 1/s after {s['dfsph.max_iterations']} "
                               "iterations (raise dfsph.max_iterations, or lower dfsph.cfl or dfsph.dt_max)")
         self.t, self.dt, self.steps = t + dt, dt, self.steps + 1
+        p.pressure(ps.state.q, ps.state.q_v)  # `p` is not permuted by the sorts: the live colours read it
         return True
 
     def advance(self, t_stop: float = math.inf, max_steps: int = STEPS_PER_ADVANCE) -> bool:

@@ -50,7 +50,8 @@ def panel_px(rows: int, lines: int = 0) -> int:
 
 
 # name, widget rows, text lines; stacked from the top of the window
-PANELS = (("Models", len(SWITCHES), 0), ("Numbers (no recompile)", len(NUMBERS) - len(SCHEME_NUMBERS["dfsph"]), 0),
+PANELS = (("Models", len(SWITCHES), 0),
+          ("Numbers (no recompile)", len(NUMBERS) - min(len(v) for v in SCHEME_NUMBERS.values()), 0),
           ("Geometry (rebuilds the particles)", len(GEOMETRY) + 1, 0), ("Run", 5, RUN_LINES))
 
 # The sliders take their ranges from the parameter table (`tisph.config.PARAMS`).  Where the

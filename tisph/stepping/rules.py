@@ -39,7 +39,7 @@ def cells_hold(drift, shift, sorted_at, skin):
 def flow_time_step(cfl, dp, v_max, acc_max, dt_max):
     """DFSPH's time step, set by the flow, not the sound speed (Bender & Koschier 2017, sec. 5):
     dt = min(cfl dp / max |v|, sqrt(cfl dp / max |a|)): no particle moves more than cfl dp in a
-    step at its speed, nor twice that from rest under its acceleration; at most `dt_max`
+    step at its speed, nor more than half that from rest under its acceleration; at most `dt_max`
     (which also holds the viscous limit and the forcing's period)."""
     dt = dt_max
     if v_max * dt > cfl * dp:
