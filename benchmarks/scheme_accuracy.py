@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from benchmarks.convergence import keep  # noqa: E402
-from benchmarks.speed_accuracy import row_to_row  # noqa: E402
+from benchmarks.speed_accuracy import collect_or_report, row_to_row  # noqa: E402
 from tisph.analysis import scoring  # noqa: E402
 from tisph.analysis.convergence import difference_rms  # noqa: E402
 
@@ -67,14 +67,7 @@ def report() -> None:
 
 
 def main(argv: list[str]) -> int:
-    if argv[:1] == ["collect"] and len(argv) == 3:
-        collect(Path(argv[1]), argv[2])
-    elif argv == ["report"]:
-        report()
-    else:
-        print(__doc__, file=sys.stderr)
-        return 2
-    return 0
+    return collect_or_report(argv, __doc__, collect, report)
 
 
 if __name__ == "__main__":

@@ -121,15 +121,20 @@ def report() -> None:
         print(f"figure: {path.relative_to(ROOT)}")
 
 
-def main(argv: list[str]) -> int:
+def collect_or_report(argv: list[str], doc: str, collect, report) -> int:
+    """`collect DIR NAME` or `report`, else the usage (`doc`) and exit status 2."""
     if argv[:1] == ["collect"] and len(argv) == 3:
         collect(Path(argv[1]), argv[2])
     elif argv == ["report"]:
         report()
     else:
-        print(__doc__, file=sys.stderr)
+        print(doc, file=sys.stderr)
         return 2
     return 0
+
+
+def main(argv: list[str]) -> int:
+    return collect_or_report(argv, __doc__, collect, report)
 
 
 if __name__ == "__main__":

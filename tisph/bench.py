@@ -47,19 +47,7 @@ class PhaseTimer:
     def __init__(self, solver, sync):
         self.sync = sync
         self.seconds = {p: 0.0 for p in PHASES[:-1]}
-        integ = solver.integrator
-        self.targets = [(solver.grid, "sort", "neighbour_search")]
-        if hasattr(solver, "interaction"):  # WCSPH
-            self.targets += [(solver.interaction, "evaluate", "forces"), (solver, "cfl_time_step", "time_step")]
-        else:  # DFSPH: the neighbour list with the density, the non-pressure pass, the two solves
-            self.targets += [(solver.passes, "neighbours", "neighbour_search")]
-            self.targets += [(solver.passes, name, "forces") for name in ("stress", "non_pressure", "accelerate")]
-            self.targets += [(solver.solver, name, "pressure_solve") for name in
-                             ("begin", "iterate", "release", "solve", "finish")]
-            self.targets += [(solver, "flow_time_step", "time_step")]
-        self.targets += [(integ, name, "integration") for name in
-                         ("predictor", "corrector", "step", "drift", "new_exclusions", "back_to_level_n")
-                         if hasattr(integ, name)]
+        self.targets = solver.timed_methods()
 
     def _wrap(self, fn, phase):
         def timed(*args, **kwargs):

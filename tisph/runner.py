@@ -262,7 +262,7 @@ class Run:
             "particle_steps_per_s": solver.n_particles * solver.steps / wall_s if wall_s > 0 else 0.0,
             "bytes_per_particle": solver.bytes_per_particle(),
             "max_density_error": book.get("max_density_error", 0.0),
-            "warnings": _warnings(book, s["time.scheme"]),
+            "warnings": _warnings(book, solver.COMPRESSION_CURE),
             "still_level": solver.initial.still_level,
             "tank_length": solver.initial.length, "tank_height": solver.initial.height,
             "resumed": self.resume_state is not None,
@@ -270,7 +270,7 @@ class Run:
             "models": {k.split(".", 1)[1]: s[k] for k in
                        ("physics.kernel", "physics.eos", "physics.viscosity", "physics.turbulence",
                         "physics.density_diffusion", "time.integrator")},
-            **({"dfsph": solver.figures()} if hasattr(solver, "figures") else {}),
+            **solver.summary_figures(),
             "settings": s.values,
         }
 
@@ -278,14 +278,12 @@ class Run:
 DENSITY_WARNING = 0.03  # weakly compressible SPH wants |rho/rho0 - 1| near 1% (docs/stability.md)
 
 
-def _warnings(book, scheme: str) -> list[str]:
-    """What a finished run should tell its user even when it stayed stable."""
+def _warnings(book, cure: str) -> list[str]:
+    """What a finished run should tell its user even when it stayed stable; `cure`: the
+    scheme's remedy for a compressed fluid (`COMPRESSION_CURE`)."""
     out = []
     err = book.get("max_density_error", 0.0)
     if err > DENSITY_WARNING:
-        cure = ("the solves' tolerances are too loose for this flow; lower dfsph.density_tolerance and "
-                "dfsph.divergence_tolerance" if scheme == "dfsph" else
-                "the sound speed is too low for this flow; raise physics.coefsound")
         out.append(f"the fluid density varied by up to {100 * err:.1f}% (more than {100 * DENSITY_WARNING:.0f}%): {cure}")
     return out
 

@@ -66,6 +66,11 @@ class Solver(SolverBase):
         self.interaction.has_list = False
         self.integrator.place_boundary(self.motion.position(0.0), self.motion.velocity(0.0))
 
+    COMPRESSION_CURE = "the sound speed is too low for this flow; raise physics.coefsound"
+
+    def _scheme_methods(self) -> list[tuple[object, str, str]]:
+        return [(self.interaction, "evaluate", "forces"), (self, "cfl_time_step", "time_step")]
+
     def set_models(self, **choices: str) -> None:
         """Switch models by name on a live solver, e.g. set_models(kernel="cubic").
 

@@ -159,6 +159,22 @@ class SolverBase:
         self.prm.set(**{name: value})
         self._forces_fresh = False
 
+    # the cure `tisph run` names when the fluid was compressed by more than 3 % (runner._warnings)
+    COMPRESSION_CURE = ""
+
+    def timed_methods(self) -> list[tuple[object, str, str]]:
+        """(object, method name, phase) of what `tisph bench` times (bench.PHASES): the sort,
+        the scheme's own passes (`_scheme_methods`) and the integrator's stages."""
+        integ = self.integrator
+        return ([(self.grid, "sort", "neighbour_search")] + self._scheme_methods()
+                + [(integ, name, "integration") for name in
+                   ("predictor", "corrector", "step", "drift", "new_exclusions", "back_to_level_n")
+                   if hasattr(integ, name)])
+
+    def summary_figures(self) -> dict:
+        """The scheme's own figures for summary.json (none by default)."""
+        return {}
+
     # -- the run's status -----------------------------------------------------
     def _exclusions_allowed(self) -> bool:
         new = self.integrator.new_exclusions()

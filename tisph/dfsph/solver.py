@@ -78,6 +78,8 @@ class DfsphSolver(SolverBase):
     """Divergence-free SPH: the same particles, walls, motion, probes and outputs as `Solver`."""
 
     extra_state = ("q", "q_v")  # p / rho^2 of the two solves: the next step's warm start
+    COMPRESSION_CURE = ("the solves' tolerances are too loose for this flow; lower dfsph.density_tolerance "
+                        "and dfsph.divergence_tolerance")
 
     def __init__(self, settings: Settings, arch: str = "cpu", precision: str = "f64",
                  parallel: bool | None = None, motion: Motion | None = None, symmetric: bool | None = None):
@@ -270,6 +272,17 @@ class DfsphSolver(SolverBase):
         if not self._fresh:
             self._refresh()
         return float(self.passes.max_compression())
+
+    def _scheme_methods(self) -> list[tuple[object, str, str]]:
+        """The list with the density, the non-pressure passes, the two solves."""
+        return ([(self.passes, "neighbours", "neighbour_search")]
+                + [(self.passes, name, "forces") for name in ("stress", "non_pressure", "accelerate")]
+                + [(self.solver, name, "pressure_solve") for name in
+                   ("begin", "iterate", "release", "restart", "solve", "finish")]
+                + [(self, "flow_time_step", "time_step")])
+
+    def summary_figures(self) -> dict:
+        return {"dfsph": self.figures()}
 
     def figures(self) -> dict:
         """The solves' iterations a step (mean, max), and the last mean errors, for summary.json."""
