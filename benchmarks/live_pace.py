@@ -1,6 +1,7 @@
 """The live window's pace without its drawing: simulated seconds per wall second of the controller.
 
     python benchmarks/live_pace.py [SCENE] [--dp 0.02] [--rounds 6] [--budget 1.0] [--schemes]
+    xvfb-run -s "-screen 0 1280x800x24" python benchmarks/live_pace.py --window [--frames 40] [--fps 20]
 
 Builds the live window's `Controller` for the scene (variation 1 by default) and, in one
 process and alternating round by round, lets it step for `--budget` wall seconds as it does
@@ -9,8 +10,12 @@ process and alternating round by round, lets it step for `--budget` wall seconds
 each way's simulated seconds per wall second (median over the rounds) and their ratio; the
 drawing's own cost on software Vulkan is in the README (40-60 ms a frame).  With
 `--schemes`, two controllers instead, one a scheme (`time.scheme` wcsph and dfsph), each
-stepping as the window does, alternating round by round from t = 0.5 s.  Figures are
-printed, never asserted.
+stepping as the window does, alternating round by round from t = 0.5 s.  With `--window`, the
+window itself (`LiveWindow`, GGUI: needs a display and Vulkan) for both schemes, one window
+whose controller is swapped round by round: each round runs `--frames` frames from t = 0.5 s
+and prints the readout (sim/wall of the frame's steps, the number the window shows), the
+window's own pace with its drawing (simulated seconds over the round's wall time) and the
+drawing's milliseconds a frame.  Figures are printed, never asserted.
 """
 import argparse
 import statistics
@@ -27,12 +32,17 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=6)
     ap.add_argument("--budget", type=float, default=1.0)
     ap.add_argument("--schemes", action="store_true", help="WCSPH against DFSPH, both as the window steps")
+    ap.add_argument("--window", action="store_true", help="WCSPH against DFSPH in the window, drawing included")
+    ap.add_argument("--frames", type=int, default=40, help="--window: frames a round")
+    ap.add_argument("--fps", type=float, default=20.0, help="--window: the window's frame rate (as tisph live --fps)")
     args = ap.parse_args()
     from tisph import backend
 
     backend.init("cpu", "f64")
     if args.schemes:
         return schemes(args)
+    if args.window:
+        return window(args)
     from tisph.config import load_settings
     from tisph.live.controller import Controller
 
@@ -88,6 +98,50 @@ def schemes(args) -> None:
     for scheme, values in pace.items():
         print(f"  {scheme} sim/wall median {statistics.median(values):.4f}  (all: {', '.join(f'{v:.4f}' for v in values)})")
     print(f"  ratio {statistics.median(pace['dfsph']) / statistics.median(pace['wcsph']):.2f}x")
+
+
+def window(args) -> None:
+    import time
+
+    from tisph.config import load_settings
+    from tisph.live.controller import Controller
+    from tisph.live.window import LiveWindow
+
+    controllers, starts, colours = {}, {}, {}
+    for scheme in ("wcsph", "dfsph"):
+        c = controllers[scheme] = Controller(load_settings(args.scene, {"resolution.dp": args.dp,
+                                                                        "time.scheme": scheme}))
+        while c.solver.t < 0.5:
+            c.advance(1.0)
+        starts[scheme] = c.solver.save_state()
+    win = LiveWindow(controllers["wcsph"], fps=args.fps)
+    figures = {scheme: {"readout": [], "pace": [], "draw_ms": []} for scheme in controllers}
+    for r in range(args.rounds + 1):  # round 0 compiles each scheme's drawing: not counted
+        for scheme, c in controllers.items():
+            win.c, win._particles = c, colours.get(scheme)
+            c.solver.load_state(starts[scheme])
+            c.series_t.clear()
+            c.series_eta.clear()
+            readouts, draws, t0 = [], [], time.perf_counter()
+            for _ in range(args.frames):
+                win.frame()
+                win.window.show()
+                readouts.append(c.stats().sim_per_wall)
+                draws.append(win.draw_s)
+            colours[scheme] = win._particles
+            if r:
+                f = figures[scheme]
+                f["readout"].append(statistics.median(readouts))
+                f["pace"].append((c.solver.t - 0.5) / (time.perf_counter() - t0))
+                f["draw_ms"].append(1e3 * statistics.median(draws))
+    print(f"{Path(args.scene).name} at dp = {args.dp:g}, the live window at {args.fps:g} frames/s, {args.rounds} "
+          f"rounds of {args.frames} frames from t = 0.5 s, medians over the rounds:")
+    for scheme, f in figures.items():
+        print(f"  {scheme}: readout sim/wall {statistics.median(f['readout']):.4f}, the window's pace with its "
+              f"drawing {statistics.median(f['pace']):.4f} simulated s per wall s, drawing "
+              f"{statistics.median(f['draw_ms']):.0f} ms a frame  (paces: {', '.join(f'{v:.3f}' for v in f['pace'])})")
+    print(f"  ratio of the readouts {statistics.median(figures['dfsph']['readout']) / statistics.median(figures['wcsph']['readout']):.2f}x, "
+          f"of the paces {statistics.median(figures['dfsph']['pace']) / statistics.median(figures['wcsph']['pace']):.2f}x")
 
 
 if __name__ == "__main__":

@@ -63,13 +63,15 @@ class PressureSolve:
         self.active = ti.field(ti.i32, n)
         self.u = ti.Vector.field(2, real, n)  # u(q) of the current q
         self.ud = ti.Vector.field(2, real, n)  # u(d)
+        self.uz = ti.Vector.field(2, real, n)  # u(z)
         self.rz = ti.field(real, ())  # r . z
+        self.beta = ti.field(real, ())  # d = z + beta d at the next iteration (0 after a restart)
         self.error = ti.field(real, ())  # mean error of the active fluid over rho0
         self.worst = ti.field(real, ())  # largest error over rho0
         self.n_active = ti.field(ti.i32, ())  # active fluid particles
 
     def fields(self):
-        return [self.rhs, self.r, self.z, self.d, self.ad, self.active, self.u, self.ud]
+        return [self.rhs, self.r, self.z, self.d, self.ad, self.active, self.u, self.ud, self.uz]
 
     # -- the operator ----------------------------------------------------------
     @ti.func
@@ -143,8 +145,9 @@ class PressureSolve:
                 self.n_active[None] += 1
 
     @ti.func
-    def _restart(self, q: ti.template()):
-        """u = u(q), the residual r = b - A q, z = M^-1 r and the first direction d = z."""
+    def _restart(self, q: ti.template(), scale):
+        """u = u(q), the residual r = b - A q and z = M^-1 r; the next iteration starts along
+        d = z (beta = 0).  Returns the mean error (`_error`)."""
         ps = self.ps
         ti.loop_config(serialize=self.serial)
         for a in range(ps.n):
@@ -152,7 +155,8 @@ class PressureSolve:
             if ps.state.kind[a] == FLUID:
                 u = self._u(a, q)
             self.u[a] = u
-        rz = 0.0
+        rz, total = 0.0, 0.0
+        self.worst[None] = 0.0
         ti.loop_config(serialize=self.serial)
         for a in range(ps.n):
             r, z = 0.0, 0.0
@@ -160,8 +164,10 @@ class PressureSolve:
                 r = self.rhs[a] - self._apply(a, self.u, q)
                 z = r * self._inverse_diagonal(a)
                 rz += r * z
-            self.r[a], self.z[a], self.d[a] = r, z, z
-        self.rz[None] = rz
+                total += self._error(a, r, scale)
+            self.r[a], self.z[a] = r, z
+        self.rz[None], self.beta[None] = rz, 0.0
+        return self._mean(total)
 
     @ti.func
     def _release(self, q: ti.template()):
@@ -180,42 +186,49 @@ class PressureSolve:
         return released
 
     @ti.func
-    def _measure(self, scale):
-        """Mean and largest |r| scale / rho0 over the active fluid (largest over walls too)."""
-        ps = self.ps
-        rho0 = self.prm.rho0[None]
-        total = 0.0
-        self.worst[None] = 0.0
-        ti.loop_config(serialize=self.serial)
-        for a in range(ps.n):
-            if self.active[a]:
-                e = ti.abs(self.r[a]) * scale / rho0
-                if ps.state.kind[a] == FLUID:
-                    total += e
-                ti.atomic_max(self.worst[None], e)
+    def _error(self, a, r, scale):
+        """|r| scale / rho0 of active particle a: its share of the mean error if it is fluid
+        (returned), and into `worst` (walls too)."""
+        e = ti.abs(r) * scale / self.prm.rho0[None]
+        ti.atomic_max(self.worst[None], e)
+        share = 0.0
+        if self.ps.state.kind[a] == FLUID:
+            share = e
+        return share
+
+    @ti.func
+    def _mean(self, total):
+        """The mean error of the active fluid from its summed `_error`s, into `error`."""
         self.error[None] = total / ti.max(self.n_active[None], 1)
         return self.error[None]
 
     @ti.func
-    def _iterate(self, q: ti.template()):
-        """One conjugate-gradient iteration: q += alpha d, r -= alpha A d, d = z + beta d."""
+    def _iterate(self, q: ti.template(), scale):
+        """One conjugate-gradient iteration, d = z + beta d, then q += alpha d, r -= alpha A d,
+        in three passes: A d = A z + beta A d_old and u(d) = u(z) + beta u(d_old) (u is linear),
+        so the new direction needs no pass of its own.  Returns the mean error (`_error`)."""
         ps = self.ps
+        beta = self.beta[None]
         ti.loop_config(serialize=self.serial)
         for a in range(ps.n):
-            u = ti.Vector([0.0, 0.0])
+            uz = ti.Vector([0.0, 0.0])
             if ps.state.kind[a] == FLUID:
-                u = self._u(a, self.d)
-            self.ud[a] = u
+                uz = self._u(a, self.z)
+            self.uz[a] = uz
+            self.ud[a] = uz + beta * self.ud[a]
+            if self.active[a]:
+                self.d[a] = self.z[a] + beta * self.d[a]
         dad = 0.0
         ti.loop_config(serialize=self.serial)
         for a in range(ps.n):
             ad = 0.0
             if self.active[a]:
-                ad = self._apply(a, self.ud, self.d)
+                ad = self._apply(a, self.uz, self.z) + beta * self.ad[a]
                 dad += self.d[a] * ad
             self.ad[a] = ad
         step = self.rz[None] / dad if dad > 0.0 else 0.0
-        rz = 0.0
+        rz, total = 0.0, 0.0
+        self.worst[None] = 0.0
         ti.loop_config(serialize=self.serial)
         for a in range(ps.n):
             if self.active[a]:
@@ -224,27 +237,23 @@ class PressureSolve:
                 z = r * self._inverse_diagonal(a)
                 self.r[a], self.z[a] = r, z
                 rz += r * z
+                total += self._error(a, r, scale)
             if ps.state.kind[a] == FLUID:
                 self.u[a] += step * self.ud[a]
-        beta = rz / self.rz[None] if self.rz[None] > 0.0 else 0.0
+        self.beta[None] = rz / self.rz[None] if self.rz[None] > 0.0 else 0.0
         self.rz[None] = rz
-        ti.loop_config(serialize=self.serial)
-        for a in range(ps.n):
-            if self.active[a]:
-                self.d[a] = self.z[a] + beta * self.d[a]
+        return self._mean(total)
 
     @ti.kernel
     def begin(self, dt: float, q: ti.template(), divergence: ti.template(), scale: float) -> float:
-        """Set up a solve from the last step's `q`; returns the mean error (`_measure`)."""
+        """Set up a solve from the last step's `q`; returns the mean error (`_restart`)."""
         self._select(dt, q, divergence)
-        self._restart(q)
-        return self._measure(scale)
+        return self._restart(q, scale)
 
     @ti.kernel
     def iterate(self, q: ti.template(), scale: float) -> float:
         """One iteration as a launch of its own; returns the mean error."""
-        self._iterate(q)
-        return self._measure(scale)
+        return self._iterate(q, scale)
 
     @ti.kernel
     def release(self, q: ti.template()) -> ti.i32:
@@ -254,8 +263,7 @@ class PressureSolve:
     @ti.kernel
     def restart(self, q: ti.template(), scale: float) -> float:
         """`_restart` as a launch of its own (its loops parallel); returns the mean error."""
-        self._restart(q)
-        return self._measure(scale)
+        return self._restart(q, scale)
 
     @ti.kernel
     def solve(self, dt: float, q: ti.template(), divergence: ti.template(), scale: float, tolerance: float,
@@ -265,19 +273,16 @@ class PressureSolve:
         release the particles in tension and go on, `passes` times at most; `cap` iterations
         in all at most.  Returns the iterations."""
         self._select(dt, q, divergence)
-        self._restart(q)
-        error = self._measure(scale)
+        error = self._restart(q, scale)
         done, left = 0, passes
         while left > 0:
             while (error > tolerance or self.worst[None] > worst) and done < cap:
-                self._iterate(q)
-                error = self._measure(scale)
+                error = self._iterate(q, scale)
                 done += 1
             left -= 1
             if left > 0:
                 if self._release(q) > 0:
-                    self._restart(q)
-                    error = self._measure(scale)
+                    error = self._restart(q, scale)
                 else:
                     left = 0
         return done
