@@ -14,8 +14,10 @@ stepping as the window does, alternating round by round from t = 0.5 s.  With `-
 window itself (`LiveWindow`, GGUI: needs a display and Vulkan) for both schemes, one window
 whose controller is swapped round by round: each round runs `--frames` frames from t = 0.5 s
 and prints the readout (sim/wall of the frame's steps, the number the window shows), the
-window's own pace with its drawing (simulated seconds over the round's wall time) and the
-drawing's milliseconds a frame.  Figures are printed, never asserted.
+window's own pace with its drawing (simulated seconds over the round's wall time), its
+frames a second, and the milliseconds a frame of its drawing as the window measures it
+(widgets, drawing calls and `window.show()`, which renders the frame: on software Vulkan,
+the most of it) and of `show()` alone.  Figures are printed, never asserted.
 """
 import argparse
 import statistics
@@ -115,31 +117,37 @@ def window(args) -> None:
             c.advance(1.0)
         starts[scheme] = c.solver.save_state()
     win = LiveWindow(controllers["wcsph"], fps=args.fps)
-    figures = {scheme: {"readout": [], "pace": [], "draw_ms": []} for scheme in controllers}
+    figures = {scheme: {"readout": [], "pace": [], "draw_ms": [], "show_ms": [], "fps": []} for scheme in controllers}
     for r in range(args.rounds + 1):  # round 0 compiles each scheme's drawing: not counted
         for scheme, c in controllers.items():
-            win.c, win._particles = c, colours.get(scheme)
+            win.c, win._particles, win._stepped_at = c, colours.get(scheme), None
             c.solver.load_state(starts[scheme])
             c.series_t.clear()
             c.series_eta.clear()
-            readouts, draws, t0 = [], [], time.perf_counter()
+            readouts, draws, shows, t0 = [], [], [], time.perf_counter()
             for _ in range(args.frames):
                 win.frame()
+                t_show = time.perf_counter()
                 win.window.show()
+                shows.append(time.perf_counter() - t_show)
                 readouts.append(c.stats().sim_per_wall)
                 draws.append(win.draw_s)
             colours[scheme] = win._particles
             if r:
                 f = figures[scheme]
                 f["readout"].append(statistics.median(readouts))
-                f["pace"].append((c.solver.t - 0.5) / (time.perf_counter() - t0))
+                wall = time.perf_counter() - t0
+                f["pace"].append((c.solver.t - 0.5) / wall)
+                f["fps"].append(args.frames / wall)
                 f["draw_ms"].append(1e3 * statistics.median(draws))
+                f["show_ms"].append(1e3 * statistics.median(shows))
     print(f"{Path(args.scene).name} at dp = {args.dp:g}, the live window at {args.fps:g} frames/s, {args.rounds} "
           f"rounds of {args.frames} frames from t = 0.5 s, medians over the rounds:")
     for scheme, f in figures.items():
         print(f"  {scheme}: readout sim/wall {statistics.median(f['readout']):.4f}, the window's pace with its "
-              f"drawing {statistics.median(f['pace']):.4f} simulated s per wall s, drawing "
-              f"{statistics.median(f['draw_ms']):.0f} ms a frame  (paces: {', '.join(f'{v:.3f}' for v in f['pace'])})")
+              f"drawing {statistics.median(f['pace']):.4f} simulated s per wall s at {statistics.median(f['fps']):.1f} "
+              f"frames/s; a frame's drawing {statistics.median(f['draw_ms']):.0f} ms (widgets, drawing and "
+              f"show(); show() alone {statistics.median(f['show_ms']):.0f} ms)  (paces: {', '.join(f'{v:.3f}' for v in f['pace'])})")
     print(f"  ratio of the readouts {statistics.median(figures['dfsph']['readout']) / statistics.median(figures['wcsph']['readout']):.2f}x, "
           f"of the paces {statistics.median(figures['dfsph']['pace']) / statistics.median(figures['wcsph']['pace']):.2f}x")
 

@@ -6,8 +6,9 @@ reference (grey, wider) while it applies, about a thin dark zero line.  Right: t
 model switches (a button cycles each through its choices), sliders for the numbers
 (their ranges from the `tisph.config` parameter table), the geometry (rebuilds the
 particles), run controls and the figures (particles, particle-steps/s, simulated over
-wall time).  Each frame runs as many steps as fit its budget (1/fps less the drawing
-time), so the window stays interactive on CPU as on CUDA.
+wall time).  Each frame runs as many steps as fit its budget (`stepping_budget`: 1/fps
+less the drawing, and at least as long as the drawing), so the window stays interactive on
+CPU as on CUDA.
 """
 from __future__ import annotations
 
@@ -24,6 +25,7 @@ from .controller import COLOURS, GEOMETRY, NUMBERS, SCHEME_NUMBERS, SWITCHES, Co
 from .draw import ParticleColours
 
 SIZE = (1280, 784)
+MIN_STEPPING_S = 0.002  # a frame steps at least this long
 PANEL_X = 0.66  # GUI panels start here and reach the right edge (fractions of the window)
 PANEL_W = 1.0 - PANEL_X
 TANK_AREA = (0.0, 0.30, 0.655, 1.0)  # x0, y0, x1, y1 of the canvas (y up) for the tank
@@ -125,6 +127,13 @@ def run_text(st, colour: str, limit: float, probe: str | None, span: float, line
     return [line for text in lines for line in fit(text, 1)]
 
 
+def stepping_budget(frame_s: float, draw_s: float) -> float:
+    """A frame's wall seconds of stepping: what the frame time leaves after the last frame's
+    drawing (widgets, drawing and `show()`), and no less than that drawing, so that where the
+    drawing is slow (software Vulkan: ~45 ms a `show()`) half the wall time still steps."""
+    return max(frame_s - draw_s, draw_s, MIN_STEPPING_S)
+
+
 class LiveWindow:
     def __init__(self, controller: Controller, fps: float = 20.0, show_window: bool = True):
         self.c = controller
@@ -132,7 +141,8 @@ class LiveWindow:
         self.window = ti.ui.Window("tisph live", SIZE, vsync=False, show_window=show_window)
         self.canvas = self.window.get_canvas()
         self.gui = self.window.get_gui()
-        self.draw_s = 0.0
+        self.draw_s = 0.0  # the last frame's widgets, drawing and show(): from its steps to the next frame
+        self._stepped_at = None
         self.limit = {}  # colour-range limit per quantity, eased between frames
         self._fields = {}
         self._particles = None
@@ -147,13 +157,14 @@ class LiveWindow:
 
     # -- one frame -----------------------------------------------------------
     def frame(self) -> None:
+        if self._stepped_at is not None:
+            self.draw_s = time.perf_counter() - self._stepped_at
         if not self._skip:
-            self.c.advance(max(0.002, self.frame_s - self.draw_s))
+            self.c.advance(stepping_budget(self.frame_s, self.draw_s))
         self._skip = False
-        t0 = time.perf_counter()
+        self._stepped_at = time.perf_counter()
         self._widgets()
         self._draw()
-        self.draw_s = time.perf_counter() - t0
 
     def run(self, frames: int | None = None, screenshot: Path | None = None) -> None:
         n = 0
