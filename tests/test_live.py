@@ -246,11 +246,13 @@ def test_an_untouched_slider_keeps_the_exact_value():
 
 def test_a_frame_steps_for_what_the_drawing_leaves_and_at_least_as_long_as_it_draws():
     """At 20 frames/s: a 7 ms drawing leaves 43 ms of stepping; a 54 ms one (software Vulkan's
-    show()) would leave none, and the frame steps 54 ms instead; never under 2 ms."""
+    show()) would leave none, and the frame steps 54 ms instead; after a 3 s rebuild, four
+    frame times; never under 2 ms."""
     from tisph.live.window import stepping_budget
 
     assert stepping_budget(0.05, 0.007) == pytest.approx(0.043)
     assert stepping_budget(0.05, 0.054) == pytest.approx(0.054)
+    assert stepping_budget(0.05, 3.0) == pytest.approx(0.2)
     assert stepping_budget(0.05, 0.0) == pytest.approx(0.05)
     assert stepping_budget(0.001, 0.0005) == pytest.approx(0.002)
 

@@ -26,6 +26,7 @@ from .draw import ParticleColours
 
 SIZE = (1280, 784)
 MIN_STEPPING_S = 0.002  # a frame steps at least this long
+SLOW_DRAW_FRAMES = 4  # and, after a slow drawing, at most this many frame times
 PANEL_X = 0.66  # GUI panels start here and reach the right edge (fractions of the window)
 PANEL_W = 1.0 - PANEL_X
 TANK_AREA = (0.0, 0.30, 0.655, 1.0)  # x0, y0, x1, y1 of the canvas (y up) for the tank
@@ -130,8 +131,10 @@ def run_text(st, colour: str, limit: float, probe: str | None, span: float, line
 def stepping_budget(frame_s: float, draw_s: float) -> float:
     """A frame's wall seconds of stepping: what the frame time leaves after the last frame's
     drawing (widgets, drawing and `show()`), and no less than that drawing, so that where the
-    drawing is slow (software Vulkan: ~45 ms a `show()`) half the wall time still steps."""
-    return max(frame_s - draw_s, draw_s, MIN_STEPPING_S)
+    drawing is slow (software Vulkan: ~45 ms a `show()`) half the wall time still steps; but
+    no more than SLOW_DRAW_FRAMES frame times, so that a frame that rebuilt the particles
+    (seconds) is not followed by seconds of stepping without a frame."""
+    return max(frame_s - draw_s, min(draw_s, SLOW_DRAW_FRAMES * frame_s), MIN_STEPPING_S)
 
 
 class LiveWindow:
