@@ -1,4 +1,4 @@
-"""The live window's pace without its drawing: simulated seconds per wall second of the controller.
+"""The live window's pace: simulated seconds per wall second, of its controller or of the window.
 
     python benchmarks/live_pace.py [SCENE] [--dp 0.02] [--rounds 6] [--budget 1.0] [--schemes]
     xvfb-run -s "-screen 0 1280x800x24" python benchmarks/live_pace.py --window [--frames 40] [--fps 20]
@@ -8,7 +8,7 @@ process and alternating round by round, lets it step for `--budget` wall seconds
 (`Solver.advance`: several steps a launch) and made to take one step at a time
 (`Solver.step`, what it did before), each round from the same state at t = 0.5 s.  Prints
 each way's simulated seconds per wall second (median over the rounds) and their ratio; the
-drawing's own cost on software Vulkan is in the README (40-60 ms a frame).  With
+drawing's own cost on software Vulkan is what `--window` measures (51 ms a frame, README).  With
 `--schemes`, two controllers instead, one a scheme (`time.scheme` wcsph and dfsph), each
 stepping as the window does, alternating round by round from t = 0.5 s.  With `--window`, the
 window itself (`LiveWindow`, GGUI: needs a display and Vulkan) for both schemes, one window
