@@ -1,0 +1,156 @@
+"""Would a coarse level cut DFSPH's divergence iterations?  One step's system, offline, in NumPy.
+
+    python benchmarks/dfsph_preconditioner.py [--dp 0.008] [--t0 0.5] [--blocks 4 6]
+
+Runs variation 1 under DFSPH to `--t0`, then captures the next step's divergence solve as it
+starts (its active set, right-hand side, warm start and the neighbour list) and solves that
+system in NumPy, transcribed from `tisph/dfsph/solve.py`, to the solver's own stopping rule
+(mean error within `dfsph.divergence_tolerance`, none above `WORST` tolerances):
+- by Jacobi-preconditioned CG, the solver's method (its error history matches the solver's);
+- by CG with an additive two-level preconditioner, M^-1 = D^-1 + P (P^T A P)^-1 P^T, where P
+  holds piecewise-constant aggregates of `--blocks` x `--blocks` particle spacings
+  (smoothed-aggregation multigrid's coarse space, without the smoothing).
+Prints the iterations and the first errors of each, over the tolerance.  The coarse matrix is
+built by one operator pass per aggregate (a minute or two at dp = 0.008 for 4 x 4 blocks).
+Figures are printed, never asserted.
+"""
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def capture(dp: float, t0: float):
+    """The solver after `t0`, and the next divergence solve's system as it starts."""
+    from tisph.config import load_settings
+    from tisph.schemes import new_solver
+
+    s = load_settings(ROOT / "scenes" / "sloshing_v1.toml", {"resolution.dp": dp, "time.scheme": "dfsph"})
+    d = new_solver(s)
+    d.warm_up()
+    while d.t < t0:
+        assert d.advance(t0), d.reason
+    solve, lists, held = d.solver, d.passes, {}
+    begin = solve.begin
+
+    def begin_and_keep(dt, q, divergence, scale):
+        error = begin(dt, q, divergence, scale)
+        if divergence and not held:
+            held.update(b=solve.rhs.to_numpy(), q=q.to_numpy(), active=solve.active.to_numpy() == 1, scale=scale,
+                        state=d.particles.state.to_numpy(), count=lists.count.to_numpy(),
+                        partner=lists.partner.to_numpy(), factor=lists.factor.to_numpy(), alpha=lists.alpha.to_numpy())
+        return error
+
+    solve.begin = begin_and_keep
+    assert d.step(), d.reason
+    return d, held
+
+
+class System:
+    """A q = sum_b m (u_a - u_b) . grad W_ab on the active set, u_a = sum_b m (q_a + q_b) grad W_ab
+    (fluid a), a wall's row regularised (solve.py), from the captured list."""
+
+    def __init__(self, held: dict, m: float, regularisation: float):
+        st, count = held["state"], held["count"]
+        n = len(count)
+        self.n, self.x, self.fluid, self.active = n, st["x"], st["kind"] == 0, held["active"]
+        self.a = np.repeat(np.arange(n), count)
+        self.b = np.concatenate([held["partner"][i, :count[i]] for i in range(n)])
+        factor = np.concatenate([held["factor"][i, :count[i]] for i in range(n)])
+        self.g = (m * factor)[:, None] * (self.x[self.a] - self.x[self.b])
+        self.from_fluid = self.fluid[self.a]
+        diagonal = st["rho"] / np.where(held["alpha"] > 0.0, held["alpha"], 1.0)
+        wall = ~self.fluid
+        self.reg = np.where(wall, regularisation * diagonal, 0.0)
+        self.jacobi = np.where(self.active, 1.0 / (diagonal * np.where(wall, 1.0 + regularisation, 1.0)), 0.0)
+
+    def apply(self, q: np.ndarray) -> np.ndarray:
+        q = np.where(self.active, q, 0.0)
+        a, b, g, f = self.a, self.b, self.g, self.from_fluid
+        u = np.zeros((self.n, 2))
+        np.add.at(u, a[f], g[f] * (q[a[f]] + q[b[f]])[:, None])
+        out = np.zeros(self.n)
+        np.add.at(out, a, np.einsum("ij,ij->i", g, u[a] - u[b]))
+        return np.where(self.active, out + self.reg * q, 0.0)
+
+
+def pcg(system: System, rhs, q0, precondition, done, cap: int = 200):
+    """Preconditioned CG from q0 until `done(r)`; returns the iterations and the error history."""
+    q = q0.copy()
+    r = np.where(system.active, rhs - system.apply(q), 0.0)
+    z = precondition(r)
+    d, rz, history = z.copy(), r @ z, []
+    for k in range(cap + 1):
+        history.append(done(r))
+        if history[-1][2]:
+            return k, history
+        ad = system.apply(d)
+        step = rz / (d @ ad)
+        q += step * d
+        r -= step * ad
+        z = precondition(r)
+        rz, rz_old = r @ z, rz
+        d = z + rz / rz_old * d
+    return cap, history
+
+
+def two_level(system: System, block: float, dp: float):
+    """D^-1 r + P (P^T A P)^-1 P^T r over aggregates of block x block spacings of the active set."""
+    on = np.flatnonzero(system.active)
+    cell = np.floor(system.x[on] / (block * dp)).astype(np.int64)
+    _, agg = np.unique(cell[:, 0] * 1_000_000 + cell[:, 1], return_inverse=True)
+    nc = int(agg.max()) + 1
+    coarse = np.zeros((nc, nc))
+    for j in range(nc):
+        e = np.zeros(system.n)
+        e[on[agg == j]] = 1.0
+        np.add.at(coarse[:, j], agg, system.apply(e)[on])
+    inverse = np.linalg.pinv(coarse)
+
+    def precondition(r):
+        rc = np.zeros(nc)
+        np.add.at(rc, agg, r[on])
+        z = system.jacobi * r
+        z[on] += (inverse @ rc)[agg]
+        return z
+
+    return precondition, nc
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--dp", type=float, default=0.008)
+    ap.add_argument("--t0", type=float, default=0.5)
+    ap.add_argument("--blocks", type=float, nargs="+", default=[4, 6])
+    args = ap.parse_args()
+    from tisph.dfsph.solve import WALL_REGULARISATION
+    from tisph.dfsph.solver import WORST
+
+    d, held = capture(args.dp, args.t0)
+    system = System(held, d.prm.get("m"), WALL_REGULARISATION)
+    tolerance, rho0 = d.settings["dfsph.divergence_tolerance"], d.settings["physics.rho0"]
+    fluid_on = system.active & system.fluid
+
+    def done(r):
+        e = np.abs(r) * held["scale"] / rho0
+        mean, worst = e[fluid_on].mean(), e[system.active].max()
+        return mean / tolerance, worst / tolerance, mean <= tolerance and worst <= WORST * tolerance
+
+    def show(name, k, history):
+        first = ", ".join(f"{m:.2f}/{w:.0f}" for m, w, _ in history[:8])
+        print(f"{name}: {k} iterations; mean/worst error over the tolerance, from the start: {first}")
+
+    print(f"variation 1, dp = {args.dp:g}, the divergence solve of the step after t = {args.t0:g} s: "
+          f"{int(fluid_on.sum())} active fluid particles, {int(system.active.sum())} unknowns")
+    show("Jacobi-preconditioned CG (the solver's)", *pcg(system, held["b"], held["q"], lambda r: system.jacobi * r, done))
+    for block in args.blocks:
+        precondition, nc = two_level(system, block, args.dp)
+        show(f"two-level, {block:g} x {block:g} dp aggregates ({nc} coarse unknowns)",
+             *pcg(system, held["b"], held["q"], precondition, done))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
