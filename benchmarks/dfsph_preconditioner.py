@@ -1,6 +1,6 @@
 """Would a coarse level cut DFSPH's divergence iterations?  One step's system, offline, in NumPy.
 
-    python benchmarks/dfsph_preconditioner.py [--dp 0.008] [--t0 0.5] [--blocks 4 6]
+    python benchmarks/dfsph_preconditioner.py [--dp 0.008] [--t0 0.5] [--blocks 4 6] [--block-jacobi 2 3] [--local]
 
 Runs variation 1 under DFSPH to `--t0`, then captures the next step's divergence solve as it
 starts (its active set, right-hand side, warm start and the neighbour list) and solves that
@@ -9,9 +9,14 @@ system in NumPy, transcribed from `tisph/dfsph/solve.py`, to the solver's own st
 - by Jacobi-preconditioned CG, the solver's method (its error history matches the solver's);
 - by CG with an additive two-level preconditioner, M^-1 = D^-1 + P (P^T A P)^-1 P^T, where P
   holds piecewise-constant aggregates of `--blocks` x `--blocks` particle spacings
-  (smoothed-aggregation multigrid's coarse space, without the smoothing).
+  (smoothed-aggregation multigrid's coarse space, without the smoothing);
+- with `--block-jacobi`, by CG preconditioned by the exact inverse of A's diagonal blocks over
+  such aggregates (a local smoother, stronger than the point Jacobi);
+- with `--local`, by CG until the mean error is met, then Gauss-Seidel updates of the
+  particles above WORST tolerances alone, sweep after sweep, until none is.
 Prints the iterations and the first errors of each, over the tolerance.  The coarse matrix is
-built by one operator pass per aggregate (a minute or two at dp = 0.008 for 4 x 4 blocks).
+built by one operator pass per aggregate (a minute or two at dp = 0.008 for 4 x 4 blocks);
+`--block-jacobi` and `--local` assemble A as a dense matrix (2.2 GB at dp = 0.008).
 Figures are printed, never asserted.
 """
 import argparse
@@ -120,11 +125,87 @@ def two_level(system: System, block: float, dp: float):
     return precondition, nc
 
 
+def dense(system: System) -> tuple[np.ndarray, np.ndarray]:
+    """A on the active set as a dense matrix (A = U^T U + the walls' regularisation, row by row
+    of U: u_k's coefficient is sum_b m grad W_kb for q_k and m grad W_kb for q_b), and the
+    active particles' indices."""
+    on = np.flatnonzero(system.active)
+    at = -np.ones(system.n, np.int64)
+    at[on] = np.arange(len(on))
+    starts = np.searchsorted(system.a, np.arange(system.n + 1))
+    rows, cols, values = [], [], []
+    for k in np.flatnonzero(system.fluid):
+        s0, s1 = starts[k], starts[k + 1]
+        column = np.concatenate([[k], system.b[s0:s1]])
+        vector = np.vstack([system.g[s0:s1].sum(axis=0, keepdims=True), system.g[s0:s1]])
+        keep = system.active[column]
+        j, v = at[column[keep]], vector[keep]
+        rows.append(np.repeat(j, len(j)))
+        cols.append(np.tile(j, len(j)))
+        values.append((v @ v.T).ravel())
+    m = len(on)
+    flat = np.zeros(m * m)
+    np.add.at(flat, np.concatenate(rows) * m + np.concatenate(cols), np.concatenate(values))
+    matrix = flat.reshape(m, m)
+    matrix[np.arange(m), np.arange(m)] += system.reg[on]
+    return matrix, on
+
+
+def block_jacobi(system: System, matrix: np.ndarray, on: np.ndarray, block: float, dp: float):
+    cell = np.floor(system.x[on] / (block * dp)).astype(np.int64)
+    _, agg = np.unique(cell[:, 0] * 1_000_000 + cell[:, 1], return_inverse=True)
+    groups = [np.flatnonzero(agg == j) for j in range(int(agg.max()) + 1)]
+    inverses = [np.linalg.inv(matrix[np.ix_(g, g)]) for g in groups]
+
+    def precondition(r):
+        z, rr = np.zeros(system.n), r[on]
+        for g, inverse in zip(groups, inverses):
+            z[on[g]] = inverse @ rr[g]
+        return z
+
+    return precondition, len(groups)
+
+
+def cg_then_local(system: System, matrix, on, rhs, q0, done, error_of, worst: float, sweeps_cap: int = 100):
+    """Jacobi-PCG until the mean error is met, then Gauss-Seidel updates q_a += r_a / A_aa of the
+    particles above `worst` tolerances, sweep after sweep; returns the CG iterations, the sweeps,
+    the particle updates and the final (mean, largest) error over the tolerance."""
+    q = q0.copy()
+    r = np.where(system.active, rhs - system.apply(q), 0.0)
+    z = system.jacobi * r
+    d, rz, k = z.copy(), r @ z, 0
+    while done(r)[0] > 1.0:
+        ad = system.apply(d)
+        step = rz / (d @ ad)
+        q += step * d
+        r -= step * ad
+        z = system.jacobi * r
+        rz, rz_old = r @ z, rz
+        d = z + rz / rz_old * d
+        k += 1
+    rr, diagonal, updates, sweeps = r[on].copy(), np.diag(matrix).copy(), 0, 0
+    while sweeps < sweeps_cap:
+        bad = np.flatnonzero(error_of(rr) > worst)
+        if not len(bad):
+            break
+        for i in bad:
+            change = rr[i] / diagonal[i]
+            q[on[i]] += change
+            rr -= matrix[:, i] * change
+            updates += 1
+        sweeps += 1
+    r[on] = rr
+    mean, largest, _ = done(r)
+    return k, sweeps, updates, mean, largest
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--dp", type=float, default=0.008)
     ap.add_argument("--t0", type=float, default=0.5)
-    ap.add_argument("--blocks", type=float, nargs="+", default=[4, 6])
+    ap.add_argument("--blocks", type=float, nargs="*", default=[4, 6])
+    ap.add_argument("--block-jacobi", type=float, nargs="*", default=[])
+    ap.add_argument("--local", action="store_true")
     args = ap.parse_args()
     from tisph.dfsph.solve import WALL_REGULARISATION
     from tisph.dfsph.solver import WORST
@@ -150,6 +231,19 @@ def main() -> None:
         precondition, nc = two_level(system, block, args.dp)
         show(f"two-level, {block:g} x {block:g} dp aggregates ({nc} coarse unknowns)",
              *pcg(system, held["b"], held["q"], precondition, done))
+    if args.block_jacobi or args.local:
+        matrix, on = dense(system)
+        for block in args.block_jacobi:
+            precondition, nb = block_jacobi(system, matrix, on, block, args.dp)
+            show(f"block Jacobi, {block:g} x {block:g} dp blocks ({nb} blocks)",
+                 *pcg(system, held["b"], held["q"], precondition, done))
+        if args.local:
+            k, sweeps, updates, mean, largest = cg_then_local(
+                system, matrix, on, held["b"], held["q"], done,
+                lambda r: np.abs(r) * held["scale"] / rho0 / tolerance, WORST)
+            print(f"CG to the mean ({k} iterations), then {sweeps} Gauss-Seidel sweeps over the particles above "
+                  f"{WORST:g} tolerances: {updates} particle updates of {int(system.active.sum())} unknowns; "
+                  f"mean/worst error over the tolerance {mean:.2f}/{largest:.1f}")
 
 
 if __name__ == "__main__":
