@@ -83,15 +83,16 @@ class System:
 
 
 def pcg(system: System, rhs, q0, precondition, done, cap: int = 200):
-    """Preconditioned CG from q0 until `done(r)`; returns the iterations and the error history."""
+    """Preconditioned CG from q0 until `done(r)` says so (its last item); returns the iterations
+    and the history of `done`, and the last q and r."""
     q = q0.copy()
     r = np.where(system.active, rhs - system.apply(q), 0.0)
     z = precondition(r)
     d, rz, history = z.copy(), r @ z, []
     for k in range(cap + 1):
         history.append(done(r))
-        if history[-1][2]:
-            return k, history
+        if history[-1][-1]:
+            return k, history, q, r
         ad = system.apply(d)
         step = rz / (d @ ad)
         q += step * d
@@ -99,14 +100,19 @@ def pcg(system: System, rhs, q0, precondition, done, cap: int = 200):
         z = precondition(r)
         rz, rz_old = r @ z, rz
         d = z + rz / rz_old * d
-    return cap, history
+    return cap, history, q, r
+
+
+def aggregates(x: np.ndarray, block: float, dp: float) -> np.ndarray:
+    """Each position's aggregate, 0, 1, ...: the square of block x block spacings it lies in."""
+    cell = np.floor(x / (block * dp)).astype(np.int64)
+    return np.unique(cell[:, 0] * 1_000_000 + cell[:, 1], return_inverse=True)[1]
 
 
 def two_level(system: System, block: float, dp: float):
     """D^-1 r + P (P^T A P)^-1 P^T r over aggregates of block x block spacings of the active set."""
     on = np.flatnonzero(system.active)
-    cell = np.floor(system.x[on] / (block * dp)).astype(np.int64)
-    _, agg = np.unique(cell[:, 0] * 1_000_000 + cell[:, 1], return_inverse=True)
+    agg = aggregates(system.x[on], block, dp)
     nc = int(agg.max()) + 1
     coarse = np.zeros((nc, nc))
     for j in range(nc):
@@ -152,8 +158,7 @@ def dense(system: System) -> tuple[np.ndarray, np.ndarray]:
 
 
 def block_jacobi(system: System, matrix: np.ndarray, on: np.ndarray, block: float, dp: float):
-    cell = np.floor(system.x[on] / (block * dp)).astype(np.int64)
-    _, agg = np.unique(cell[:, 0] * 1_000_000 + cell[:, 1], return_inverse=True)
+    agg = aggregates(system.x[on], block, dp)
     groups = [np.flatnonzero(agg == j) for j in range(int(agg.max()) + 1)]
     inverses = [np.linalg.inv(matrix[np.ix_(g, g)]) for g in groups]
 
@@ -170,19 +175,7 @@ def cg_then_local(system: System, matrix, on, rhs, q0, done, error_of, worst: fl
     """Jacobi-PCG until the mean error is met, then Gauss-Seidel updates q_a += r_a / A_aa of the
     particles above `worst` tolerances, sweep after sweep; returns the CG iterations, the sweeps,
     the particle updates and the final (mean, largest) error over the tolerance."""
-    q = q0.copy()
-    r = np.where(system.active, rhs - system.apply(q), 0.0)
-    z = system.jacobi * r
-    d, rz, k = z.copy(), r @ z, 0
-    while done(r)[0] > 1.0:
-        ad = system.apply(d)
-        step = rz / (d @ ad)
-        q += step * d
-        r -= step * ad
-        z = system.jacobi * r
-        rz, rz_old = r @ z, rz
-        d = z + rz / rz_old * d
-        k += 1
+    k, _, q, r = pcg(system, rhs, q0, lambda r: system.jacobi * r, lambda r: (done(r)[0] <= 1.0,))
     rr, diagonal, updates, sweeps = r[on].copy(), np.diag(matrix).copy(), 0, 0
     while sweeps < sweeps_cap:
         bad = np.flatnonzero(error_of(rr) > worst)
@@ -220,7 +213,7 @@ def main() -> None:
         mean, worst = e[fluid_on].mean(), e[system.active].max()
         return mean / tolerance, worst / tolerance, mean <= tolerance and worst <= WORST * tolerance
 
-    def show(name, k, history):
+    def show(name, k, history, *_):
         first = ", ".join(f"{m:.2f}/{w:.0f}" for m, w, _ in history[:8])
         print(f"{name}: {k} iterations; mean/worst error over the tolerance, from the start: {first}")
 

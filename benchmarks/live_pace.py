@@ -8,14 +8,14 @@ process and alternating round by round, lets it step for `--budget` wall seconds
 (`Solver.advance`: several steps a launch) and made to take one step at a time
 (`Solver.step`, what it did before), each round from the same state at t = 0.5 s.  Prints
 each way's simulated seconds per wall second (median over the rounds) and their ratio; the
-drawing's own cost on software Vulkan is what `--window` measures (51 ms a frame, README).  With
+drawing's own cost on software Vulkan is what `--window` measures (31-51 ms a frame, README).  With
 `--schemes`, two controllers instead, one a scheme (`time.scheme` wcsph and dfsph), each
 stepping as the window does, alternating round by round from t = 0.5 s.  With `--window`, the
 window itself (`LiveWindow`, GGUI: needs a display and Vulkan) for both schemes, one window
-whose controller is swapped round by round: each round runs `--frames` frames from t = 0.5 s
-and prints the readout (sim/wall of the frame's steps, the number the window shows), the
-window's own pace with its drawing (simulated seconds over the round's wall time), its
-frames a second, and the milliseconds a frame of its drawing as the window measures it
+whose controller is swapped round by round: each round runs `--frames` frames from the state
+just past t = 0.5 s and prints the readout (sim/wall of the frame's steps, the number the
+window shows), the window's own pace with its drawing (the simulated seconds the round added
+over its wall time), its frames a second, and the milliseconds a frame of its drawing as the window measures it
 (widgets, drawing calls and `window.show()`, which renders the frame: on software Vulkan,
 the most of it) and of `show()` alone.  Figures are printed, never asserted.
 """
@@ -76,7 +76,9 @@ def main() -> None:
     print(f"  ratio    {statistics.median(pace['advance']) / statistics.median(pace['step']):.2f}x")
 
 
-def schemes(args) -> None:
+def scheme_controllers(args) -> tuple[dict, dict]:
+    """A live `Controller` for each scheme, run to t = 0.5 s (every kernel compiled on the way),
+    and its state there."""
     from tisph.config import load_settings
     from tisph.live.controller import Controller
 
@@ -87,12 +89,22 @@ def schemes(args) -> None:
         while c.solver.t < 0.5:
             c.advance(1.0)
         starts[scheme] = c.solver.save_state()
+    return controllers, starts
+
+
+def rewind(c, start: dict) -> None:
+    """Back to the saved state, the plot's series cleared."""
+    c.solver.load_state(start)
+    c.series_t.clear()
+    c.series_eta.clear()
+
+
+def schemes(args) -> None:
+    controllers, starts = scheme_controllers(args)
     pace = {scheme: [] for scheme in controllers}
     for _ in range(args.rounds):
         for scheme, c in controllers.items():
-            c.solver.load_state(starts[scheme])
-            c.series_t.clear()
-            c.series_eta.clear()
+            rewind(c, starts[scheme])
             c.advance(args.budget)
             pace[scheme].append(c.stats().sim_per_wall)
     print(f"{Path(args.scene).name} at dp = {args.dp:g}, the live controller without drawing, {args.rounds} "
@@ -105,25 +117,17 @@ def schemes(args) -> None:
 def window(args) -> None:
     import time
 
-    from tisph.config import load_settings
-    from tisph.live.controller import Controller
     from tisph.live.window import LiveWindow
 
-    controllers, starts, colours = {}, {}, {}
-    for scheme in ("wcsph", "dfsph"):
-        c = controllers[scheme] = Controller(load_settings(args.scene, {"resolution.dp": args.dp,
-                                                                        "time.scheme": scheme}))
-        while c.solver.t < 0.5:
-            c.advance(1.0)
-        starts[scheme] = c.solver.save_state()
+    controllers, starts = scheme_controllers(args)
+    colours = {}
     win = LiveWindow(controllers["wcsph"], fps=args.fps)
     figures = {scheme: {"readout": [], "pace": [], "draw_ms": [], "show_ms": [], "fps": []} for scheme in controllers}
     for r in range(args.rounds + 1):  # round 0 compiles each scheme's drawing: not counted
         for scheme, c in controllers.items():
             win.c, win._particles, win._stepped_at = c, colours.get(scheme), None
-            c.solver.load_state(starts[scheme])
-            c.series_t.clear()
-            c.series_eta.clear()
+            rewind(c, starts[scheme])
+            sim0 = c.solver.t  # where the warm-up stopped, past 0.5 s
             readouts, draws, shows, t0 = [], [], [], time.perf_counter()
             for _ in range(args.frames):
                 win.frame()
@@ -137,7 +141,7 @@ def window(args) -> None:
                 f = figures[scheme]
                 f["readout"].append(statistics.median(readouts))
                 wall = time.perf_counter() - t0
-                f["pace"].append((c.solver.t - 0.5) / wall)
+                f["pace"].append((c.solver.t - sim0) / wall)
                 f["fps"].append(args.frames / wall)
                 f["draw_ms"].append(1e3 * statistics.median(draws))
                 f["show_ms"].append(1e3 * statistics.median(shows))
