@@ -122,49 +122,6 @@ def test_the_density_solve_meets_its_constraint_in_a_numpy_transcription(small_s
     assert q[active].min() >= 0.0 and np.all(q[~active] == 0.0)  # no tension: released, off the set
 
 
-def test_local_fix_ups_keep_the_residual_exact_and_bring_every_particle_under_the_bound(small_settings):
-    """Gauss-Seidel fix-ups (`PressureSolve.fix_up`) after a divergence solve's CG has met the
-    mean: they keep u = U q and the residual r = b - A q of the NumPy transcription (A with the
-    walls' regularisation), though they update both incrementally, and every active error ends
-    below the bound (set here at 2 tolerances, so that there is work to do), the mean still
-    within the tolerance; q stays 0 off the active set."""
-    from tisph.dfsph.solve import WALL_REGULARISATION
-
-    solver = new_solver(small_settings(**DFSPH, **SHAKEN))
-    for _ in range(20):
-        assert solver.step(), solver.reason
-    ps, solve = solver.particles, solver.solver
-    solver._refresh()
-    solver.passes.non_pressure(solver.models)
-    dt = solver.flow_time_step()
-    solver.passes.accelerate(dt)
-    tolerance = solver.settings["dfsph.divergence_tolerance"]
-    q, scale, rho0 = ps.state.q_v, dt, 1000.0
-    error = solve.begin(dt, q, True, scale)
-    while error > tolerance:
-        error = solve.iterate(q, scale)
-    bound = 2.0 * tolerance
-    U, D, fluid, st = _system(solver)
-    active = solve.active.to_numpy() == 1
-    wall_diagonal = np.where(fluid, 0.0, WALL_REGULARISATION * st["rho"] / np.maximum(solver.passes.alpha.to_numpy(), 1e-300))
-    A = D @ U + np.diag(wall_diagonal)
-    b = D @ ps.state.v.to_numpy().reshape(-1) / dt
-    before = np.abs(solve.r.to_numpy()) * scale / rho0
-    assert (before[active] > bound).sum() >= 3
-
-    error = solve.fix_up(q, scale, bound, 100)
-    qn = q.to_numpy()
-    r = np.where(active, b - A @ qn, 0.0)
-    assert np.allclose(solve.r.to_numpy()[active], r[active], rtol=0.0, atol=1e-9 * np.abs(b[active]).max())
-    u = (U @ qn).reshape(-1, 2)
-    assert np.allclose(solve.u.to_numpy()[fluid], u[fluid], rtol=0.0, atol=1e-9 * np.abs(u).max())
-    after = np.abs(r) * scale / rho0
-    assert after[active].max() <= bound and float(solve.worst[None]) == pytest.approx(after[active].max(), rel=1e-9)
-    assert error == pytest.approx(after[active & fluid].mean(), rel=1e-9) and error <= tolerance
-
-    assert np.all(qn[~active] == 0.0)
-
-
 def test_a_shaken_tank_keeps_its_volume(small_settings):
     """Volume is lost only to compression: the mean of max(rho / rho0 - 1, 0) over the fluid stays
     below 0.5 % at every output of 1 s of shaking near the first mode, nothing excluded."""
@@ -246,7 +203,6 @@ def test_tisph_run_under_dfsph_writes_its_figures(tmp_path, capsys):
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary["status"] == "ok" and summary["scheme"] == "dfsph"
     assert summary["dfsph"]["divergence_iterations_mean"] >= 1 and summary["dfsph"]["iteration_cap_hits"] == 0
-    assert summary["dfsph"]["divergence_fix_ups_mean"] >= 0.0
     assert summary["steps"] < 40  # 0.1 s at dt_max = 5 ms and less; WCSPH takes ~1,000 steps here
     times = np.array([float(r.split(",")[0]) for r in (tmp_path / "out" / "probes.csv").read_text().splitlines()[1:]])
     due = 0.01 * np.arange(len(times))  # a row at t = 0, then at the first step past each 0.01 s

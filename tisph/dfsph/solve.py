@@ -34,11 +34,6 @@ came out negative (tension at the free surface) off the set and solves again (an
 pass, `release`): setting q to 0 after a solve instead leaves a push that no longer balances,
 which set off the bottom corners of the 0.6 m deep tank at dp 0.01 within 30 steps.  The
 velocity takes the push of the solved q.
-
-Once the mean is met, the few particles still above `worst` (at the free surface's edge and
-at the moving wall) can be mended locally instead of by more CG iterations over the whole
-tank: Gauss-Seidel updates q_a += r_a / A_aa of those particles alone (`fix_up`; Saad 2003,
-sec. 4.1), which keep u and r exact by updating them over the particle's two rings of partners.
 """
 import taichi as ti
 
@@ -74,7 +69,6 @@ class PressureSolve:
         self.error = ti.field(real, ())  # mean error of the active fluid over rho0
         self.worst = ti.field(real, ())  # largest error over rho0
         self.n_active = ti.field(ti.i32, ())  # active fluid particles
-        self.relaxed = ti.field(ti.i32, ())  # the solve's fix-up updates (`fix_up`)
 
     def fields(self):
         return [self.rhs, self.r, self.z, self.d, self.ad, self.active, self.u, self.ud, self.uz]
@@ -130,7 +124,7 @@ class PressureSolve:
         """The active set and the right-hand side b; q = 0 off the set (the rest is the warm start)."""
         ps, lists = self.ps, self.lists
         rho0 = self.prm.rho0[None]
-        self.n_active[None], self.relaxed[None] = 0, 0
+        self.n_active[None] = 0
         ti.loop_config(serialize=self.serial)
         for a in range(ps.n):
             on = 0
@@ -250,71 +244,6 @@ class PressureSolve:
         self.rz[None] = rz
         return self._mean(total)
 
-    # -- local fix-ups ----------------------------------------------------------
-    @ti.func
-    def _push(self, c, du):
-        """u_c += du (fluid c) and the residuals that changes, at c and at each partner b:
-        (A q) gains m F_cb du . r_cb at both (`_rate`; the lists are symmetric)."""
-        ps, lists = self.ps, self.lists
-        m, xc = self.prm.m[None], ps.state.x[c]
-        self.u[c] += du
-        total = 0.0
-        for j in range(lists.count[c]):
-            b = lists.partner[c, j]
-            t = m * lists.factor[c, j] * du.dot(lists.separation(xc, b))
-            total += t
-            if self.active[b]:
-                self.r[b] -= t
-        if self.active[c]:
-            self.r[c] -= total
-
-    @ti.func
-    def _relax(self, a, q: ti.template()):
-        """A Gauss-Seidel update of active particle a, q_a += r_a / A_aa, with u and the
-        residuals over its partners and theirs kept up to date (`_push`)."""
-        ps, lists = self.ps, self.lists
-        m, xa = self.prm.m[None], ps.state.x[a]
-        delta = self.r[a] * self._inverse_diagonal(a)
-        q[a] += delta
-        fluid = ps.state.kind[a] == FLUID
-        if not fluid:
-            self.r[a] -= WALL_REGULARISATION * self._diagonal(a) * delta
-        du = ti.Vector([0.0, 0.0])  # u_a gains delta sum_b m F r_ab; a fluid u_b loses delta m F r_ab
-        for j in range(lists.count[a]):
-            b = lists.partner[a, j]
-            g = (delta * m * lists.factor[a, j]) * lists.separation(xa, b)
-            du += g
-            if ps.state.kind[b] == FLUID:
-                self._push(b, -g)
-        if fluid:
-            self._push(a, du)
-
-    @ti.func
-    def _fix_up(self, q: ti.template(), scale, worst, sweeps):
-        """Gauss-Seidel sweeps over the particles whose error is above `worst` alone (in index
-        order, serially), `sweeps` at most or until none is; returns the mean error after.
-        Once CG has met the mean tolerance, its further iterations chase a few particles'
-        largest errors through every particle; these updates reach only those particles'
-        neighbourhoods (docs/dfsph.md)."""
-        ps = self.ps
-        limit = worst * self.prm.rho0[None] / scale  # |r| above this is above `worst`
-        left = sweeps
-        while left > 0:
-            updates = 0
-            for a in range(ps.n):  # serial: a loop inside a while
-                if self.active[a] and ti.abs(self.r[a]) > limit:
-                    self._relax(a, q)
-                    updates += 1
-            self.relaxed[None] += updates
-            left = left - 1 if updates > 0 else 0
-        total = 0.0
-        self.worst[None] = 0.0
-        ti.loop_config(serialize=self.serial)
-        for a in range(ps.n):
-            if self.active[a]:
-                total += self._error(a, self.r[a], scale)
-        return self._mean(total)
-
     @ti.kernel
     def begin(self, dt: float, q: ti.template(), divergence: ti.template(), scale: float) -> float:
         """Set up a solve from the last step's `q`; returns the mean error (`_restart`)."""
@@ -332,18 +261,13 @@ class PressureSolve:
         return self._release(q)
 
     @ti.kernel
-    def fix_up(self, q: ti.template(), scale: float, worst: float, sweeps: ti.i32) -> float:
-        """`_fix_up` as a launch of its own (its sweeps serial); returns the mean error."""
-        return self._fix_up(q, scale, worst, sweeps)
-
-    @ti.kernel
     def restart(self, q: ti.template(), scale: float) -> float:
         """`_restart` as a launch of its own (its loops parallel); returns the mean error."""
         return self._restart(q, scale)
 
     @ti.kernel
     def solve(self, dt: float, q: ti.template(), divergence: ti.template(), scale: float, tolerance: float,
-              worst: float, cap: ti.i32, passes: ti.i32, sweeps: ti.i32) -> ti.i32:
+              worst: float, cap: ti.i32, passes: ti.i32) -> ti.i32:
         """A whole solve in one launch (on one thread: the loops inside a while run serially):
         iterate until the mean error is within `tolerance` and the largest within `worst`, then
         release the particles in tension and go on, `passes` times at most; `cap` iterations
@@ -352,16 +276,9 @@ class PressureSolve:
         error = self._restart(q, scale)
         done, left = 0, passes
         while left > 0:
-            fixed = 1 if sweeps == 0 else 0
             while (error > tolerance or self.worst[None] > worst) and done < cap:
-                if error <= tolerance and not fixed:
-                    error = self._fix_up(q, scale, worst, sweeps)
-                    fixed = 1
-                    if error > tolerance or self.worst[None] > worst:
-                        error = self._restart(q, scale)
-                else:
-                    error = self._iterate(q, scale)
-                    done += 1
+                error = self._iterate(q, scale)
+                done += 1
             left -= 1
             if left > 0:
                 if self._release(q) > 0:

@@ -34,12 +34,6 @@ STEPS_PER_ADVANCE = 64  # `advance`'s default step count, as WCSPH's launch
 FORCING_STEPS = 100  # at least this many steps a period of the tank's motion
 SOLVES = ("density", "divergence")
 WORST = 10.0  # a solve also goes on while one particle's error is above this many tolerances
-# Once the divergence solve's mean is met, Gauss-Seidel sweeps over the particles still above
-# WORST alone (`PressureSolve.fix_up`), this many at most, instead of CG iterations over all:
-# 1.1-1.45x a dp 0.008 step, 1.07-1.1x at dp 0.02.  Not in the density solve, whose mean error the iterations past it
-# bring down and the wave needs (0-1 s at dp 0.008: the wave 3.1 mm from the dp 0.005 run with
-# fix-ups there, 0.9 mm without), nor off the CPU (the sweeps are serial).
-FIX_UP_SWEEPS = 30
 # The density solve takes the particles whose pressure came out negative (tension at the free
 # surface) off its set and solves again, this many passes at most; the divergence solve, one
 # pass, keeps its negative pressures (without them, as Bender & Koschier's one-sided update,
@@ -95,7 +89,6 @@ class DfsphSolver(SolverBase):
         self.passes = PressurePasses(self.particles, self.grid, self.prm, self.real, self._serial)
         self.passes.allocate_for(self.models)
         self.solver = PressureSolve(self.particles, self.passes, self.prm, self.real, self._serial)
-        self.fix_up_sweeps = FIX_UP_SWEEPS if arch == "cpu" else 0  # 0: CG alone (benchmarks compare)
         tank = (self.initial.length, self.initial.height, self.initial.dx, self.initial.dz, settings["tank.lid"])
         self.integrator = Drift(self.particles, self.grid, self.prm, tank, self._serial)
         self._fresh = False  # the cells, list, density and factor belong to the positions
@@ -113,7 +106,6 @@ class DfsphSolver(SolverBase):
 
     def _clear_figures(self) -> None:
         self.iterations = {name: [0, 0, 0] for name in SOLVES}  # steps, iterations, most in a step
-        self.fix_ups = 0  # the divergence solves' fix-up updates, all steps
         self.last_error = {name: 0.0 for name in SOLVES}
         self.cap_hits = 0
 
@@ -192,30 +184,21 @@ class DfsphSolver(SolverBase):
         solve, cap = self.solver, self.settings["dfsph.max_iterations"]
         scale = dt if divergence else dt * dt  # the residual's units to those of the tolerance
         worst, passes = WORST * tolerance, 1 if divergence else DENSITY_PASSES
-        sweeps = self.fix_up_sweeps if divergence else 0  # `FIX_UP_SWEEPS`
         if self._serial:  # one launch: at small n the launches cost more than the passes
-            done = solve.solve(dt, q, divergence, scale, tolerance, worst, cap, passes, sweeps)
+            done = solve.solve(dt, q, divergence, scale, tolerance, worst, cap, passes)
             error = float(solve.error[None])
         else:
             error, done = solve.begin(dt, q, divergence, scale), 0
             for left in range(passes - 1, -1, -1):
-                fixed = not sweeps  # the fix-ups, once a pass
                 while (error > tolerance or solve.worst[None] > worst) and done < cap:
-                    if error <= tolerance and not fixed:  # only the largest errors are left
-                        error, fixed = solve.fix_up(q, scale, worst, sweeps), True
-                        if error > tolerance or solve.worst[None] > worst:
-                            error = solve.restart(q, scale)  # CG goes on from the fixed-up q
-                    else:
-                        error = solve.iterate(q, scale)
-                        done += 1
+                    error = solve.iterate(q, scale)
+                    done += 1
                 if not left or not solve.release(q):
                     break
                 error = solve.restart(q, scale)
         solve.finish(dt)
         counts = self.iterations[name]
         counts[0], counts[1], counts[2] = counts[0] + 1, counts[1] + done, max(counts[2], done)
-        if sweeps:
-            self.fix_ups += int(solve.relaxed[None])
         self.last_error[name] = error
         if error > tolerance:
             self.cap_hits += 1
@@ -307,8 +290,6 @@ class DfsphSolver(SolverBase):
         for name, (steps, total, most) in self.iterations.items():
             out[f"{name}_iterations_mean"] = total / steps if steps else 0.0
             out[f"{name}_iterations_max"] = most
-        steps = self.iterations["divergence"][0]
-        out["divergence_fix_ups_mean"] = self.fix_ups / steps if steps else 0.0  # particle updates a step
         out["density_error_mean"] = self.last_error["density"]
         out["divergence_error_mean"] = self.last_error["divergence"]
         out["iteration_cap_hits"] = self.cap_hits
