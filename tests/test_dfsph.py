@@ -6,7 +6,8 @@ wave: max |eta| 1.9, 2.2, 1.2, 1.0, 1.3 mm over the half seconds from 0.5 to 3 s
 0.2-0.6 mm), and the pressure at depth 3.0-4.0 % above rho g depth over 0.5-1.5 s, then
 1.7-2.7 % over 1.5-3 s (WCSPH: 0.1-2.9 %).  The discrete gradient of a linear field on this
 lattice is 3.6 % weak (Wendland, h = 1.3 dp), so a still column needs a pressure up to that
-much above rho g depth where the lattice is whole.
+much above rho g depth where the lattice is whole; at h = 1.5 dp, 0.8 % weak, the column is
+within 1 % of rho g depth at depths of 0.05 and 0.10 m.
 """
 import numpy as np
 import pytest
@@ -48,6 +49,36 @@ def test_still_water_is_hydrostatic_and_stays_still(still):
     assert np.abs(rows[late, 1]).max() < 0.2 * 0.01  # the surface within dp/5 of the still level
     assert np.abs(solver.fluid_state()["v"]).max() < 0.1  # m/s, against sqrt(g h) = 1.4 m/s
     assert solver.active_fluid() == solver.particles.n_fluid
+
+
+def test_with_a_wider_kernel_still_water_is_within_one_percent_of_rho_g_depth():
+    """At h = 1.5 dp the lattice's discrete gradient of a linear field is 0.8 % short, not 3.6 %
+    (Wendland; a NumPy sum over the lattice, below): the still column's pressure at depths 0.05
+    and 0.10 m is within 1 % of rho g depth in every half second from 0.5 to 2.5 s (it reads
+    1.001-1.008).  Nearer the bottom it reads up to 1.6 % high (docs/dfsph.md)."""
+    from conftest import SMALL_TANK, merge
+    from tisph.config import settings_from_dict
+
+    h = 1.5  # h / dp
+    lattice = [(i, j) for i in range(-4, 5) for j in range(-4, 5) if 0 < np.hypot(i, j) < 2 * h]
+    w = [7 / (4 * np.pi * h * h) * (1 - np.hypot(i, j) / (2 * h)) ** 4 * (2 * np.hypot(i, j) / h + 1) for i, j in lattice]
+    grad = [-i * i * 7 / (4 * np.pi * h * h) * (-5 / h / h) * (1 - np.hypot(i, j) / (2 * h)) ** 3 for i, j in lattice]
+    assert sum(grad) / (sum(w) + 7 / (4 * np.pi * h * h)) == pytest.approx(0.9923, abs=1e-4)
+    zs = (0.1, 0.15)
+    probes = [{"name": f"p{i}", "type": "pressure", "x": 0.15, "z": z} for i, z in enumerate(zs)]
+    solver = new_solver(settings_from_dict(merge(SMALL_TANK, {**DFSPH, "probes": probes,
+                                                              "resolution": {"coefh": h / np.sqrt(2.0)}})))
+    rows = []
+    while solver.t < 2.5:
+        assert solver.step(), solver.reason
+        if solver.t > 0.5 and solver.steps % 5 == 0:
+            rows.append([solver.t, *solver.measure()])
+    rows = np.array(rows)
+    halves = [(rows[:, 0] >= 0.5 + 0.5 * k) & (rows[:, 0] < 1.0 + 0.5 * k) for k in range(4)]
+    for i, z in enumerate(zs):
+        ratios = [rows[half, 1 + i].mean() / (1000.0 * 9.81 * (DEPTH - z)) for half in halves]
+        assert ratios == pytest.approx([1.0] * 4, abs=0.01)
+        assert abs(ratios[-1] - ratios[0]) < 0.005  # no drift over the 2 s
 
 
 def test_every_step_meets_both_tolerances(still):
