@@ -103,6 +103,30 @@ def test_a_shaken_tank_on_vulkan_follows_the_cpu_run_to_round_off(tmp_path):
     assert vk["device"]
 
 
+def test_dfsph_on_vulkan_follows_the_cpu_run_to_round_off(tmp_path):
+    """DFSPH's GPU path (every loop parallel, the solves' sums and largest error by atomics, one
+    launch a conjugate-gradient iteration) against the CPU's one-launch solves: the same 0.1 s
+    of the shaken tank, the same steps and iterations, every probe row within round-off."""
+    vulkan_or_skip()
+    (tmp_path / "shaken.toml").write_text(SHAKEN.replace("[time]\n", '[time]\nscheme = "dfsph"\n'))
+    runs, figures = {}, {}
+    for arch in ("cpu", "vulkan"):
+        done = tisph("run", "shaken.toml", "--out", arch, "--arch", arch, cwd=tmp_path)
+        assert done.returncode == 0, done.stderr[-2000:]
+        summary = json.loads((tmp_path / arch / "summary.json").read_text())
+        assert summary["status"] == "ok" and summary["scheme"] == "dfsph" and summary["arch"] == arch
+        figures[arch] = (summary["steps"], summary["dfsph"]["divergence_iterations_mean"],
+                         summary["dfsph"]["density_iterations_mean"])
+        runs[arch] = read_columns(tmp_path / arch / "probes.csv")
+    assert figures["vulkan"] == figures["cpu"] and figures["cpu"][1] >= 1.0
+    cpu, gpu = runs["cpu"], runs["vulkan"]
+    assert len(cpu["t"]) == len(gpu["t"]) == 21
+    np.testing.assert_allclose(gpu["t"], cpu["t"], rtol=1e-12)
+    for probe, scale in (("eta", 0.01), ("p_low", 1000.0)):  # m, Pa
+        assert np.abs(cpu[probe]).max() > 1e-3 * scale
+        assert rms_error(gpu[probe], cpu[probe]) < 1e-6 * scale, probe
+
+
 def test_f64_models_vulkan_cannot_compile_are_refused_in_one_line(tmp_path):
     vulkan_or_skip()
     (tmp_path / "shaken.toml").write_text(SHAKEN)
