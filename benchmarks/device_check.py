@@ -62,13 +62,13 @@ def summary_of(run: Path) -> dict:
 
 def shaken_tank(arch: str, out: Path) -> dict:
     """Step 2: the 0.1 s tank on the CPU and on `arch`, both schemes."""
-    from test_vulkan import SHAKEN
+    from test_vulkan import shaken
     from tisph.analysis.scoring import ks_statistic, read_columns, rms_error
 
     results = {}
     for scheme in SCHEMES:
         scene = out / f"shaken_{scheme}.toml"
-        scene.write_text(SHAKEN.replace("[time]\n", f'[time]\nscheme = "{scheme}"\n'))
+        scene.write_text(shaken(scheme))
         runs, row = {}, {}
         for where in ("cpu", arch):
             run = out / f"shaken_{scheme}_{where}"

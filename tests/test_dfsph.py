@@ -61,13 +61,13 @@ def test_with_a_wider_kernel_still_water_is_within_one_percent_of_rho_g_depth():
 
     h = 1.5  # h / dp; lengths in dp below
     a_d = 7.0 / (4.0 * np.pi * h * h)
-    i, j = np.meshgrid(np.arange(-4, 5), np.arange(-4, 5))
-    q = np.hypot(i, j) / h
+    lx, lz = np.meshgrid(np.arange(-4, 5), np.arange(-4, 5))  # the lattice around a particle
+    q = np.hypot(lx, lz) / h
     inside = q < 2.0
     w = a_d * (1 - q / 2) ** 4 * (2 * q + 1)  # Wendland C2 in 2-D
     f = a_d * (-5.0 / h ** 2) * (1 - q / 2) ** 3  # (dW/dr) / r
     # the gradient of p = x, sum_b V_b (x_b - x_a) F r_ab, with V = 1 / sum W (the lattice mass)
-    gradient = (-(i ** 2) * f)[inside].sum() / w[inside].sum()
+    gradient = (-(lx ** 2) * f)[inside].sum() / w[inside].sum()
     assert gradient == pytest.approx(0.9923, abs=1e-4)
     zs = (0.1, 0.15)
     probes = [{"name": f"p{i}", "type": "pressure", "x": 0.15, "z": z} for i, z in enumerate(zs)]

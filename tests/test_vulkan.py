@@ -66,6 +66,25 @@ def tisph(*args, cwd):
                           timeout=600, cwd=cwd)
 
 
+def shaken(scheme: str) -> str:
+    """The shaken tank's scene under `scheme` (time.scheme)."""
+    return SHAKEN.replace("[time]\n", f'[time]\nscheme = "{scheme}"\n')
+
+
+def cpu_and_vulkan_runs(tmp_path, scheme: str):
+    """`tisph run` of the shaken tank under `scheme` on the CPU and on Vulkan: each run's
+    summary.json (checked ok, of the arch and scheme asked) and probe columns, by arch."""
+    (tmp_path / "shaken.toml").write_text(shaken(scheme))
+    summaries, runs = {}, {}
+    for arch in ("cpu", "vulkan"):
+        done = tisph("run", "shaken.toml", "--out", arch, "--arch", arch, cwd=tmp_path)
+        assert done.returncode == 0, done.stderr[-2000:]
+        summary = summaries[arch] = json.loads((tmp_path / arch / "summary.json").read_text())
+        assert summary["status"] == "ok" and summary["arch"] == arch and summary["scheme"] == scheme
+        runs[arch] = read_columns(tmp_path / arch / "probes.csv")
+    return summaries, runs
+
+
 def test_force_pass_on_vulkan_matches_the_plain_transcription():
     """test_forces' NumPy transcription, at its disordered shaken state made on Vulkan, for the
     variants Vulkan compiles in f64 (both kernels, both EOS, both viscosities, with and without
@@ -85,14 +104,8 @@ def test_a_shaken_tank_on_vulkan_follows_the_cpu_run_to_round_off(tmp_path):
     """The thesis compares CPU and GPU runs by RMS and KS: here the same 0.1 s on both paths
     (1,086 steps), every probe row within round-off of the CPU's."""
     vk = vulkan_or_skip()
-    (tmp_path / "shaken.toml").write_text(SHAKEN)
-    runs = {}
-    for arch in ("cpu", "vulkan"):
-        done = tisph("run", "shaken.toml", "--out", arch, "--arch", arch, cwd=tmp_path)
-        assert done.returncode == 0, done.stderr[-2000:]
-        summary = json.loads((tmp_path / arch / "summary.json").read_text())
-        assert summary["status"] == "ok" and summary["arch"] == arch and summary["precision"] == "f64"
-        runs[arch] = read_columns(tmp_path / arch / "probes.csv")
+    summaries, runs = cpu_and_vulkan_runs(tmp_path, "wcsph")
+    assert all(summaries[arch]["precision"] == "f64" for arch in summaries)
     cpu, gpu = runs["cpu"], runs["vulkan"]
     assert len(cpu["t"]) == len(gpu["t"]) == 21
     np.testing.assert_allclose(gpu["t"], cpu["t"], rtol=1e-12)
@@ -108,16 +121,9 @@ def test_dfsph_on_vulkan_follows_the_cpu_run_to_round_off(tmp_path):
     launch a conjugate-gradient iteration) against the CPU's one-launch solves: the same 0.1 s
     of the shaken tank, the same steps and iterations, every probe row within round-off."""
     vulkan_or_skip()
-    (tmp_path / "shaken.toml").write_text(SHAKEN.replace("[time]\n", '[time]\nscheme = "dfsph"\n'))
-    runs, figures = {}, {}
-    for arch in ("cpu", "vulkan"):
-        done = tisph("run", "shaken.toml", "--out", arch, "--arch", arch, cwd=tmp_path)
-        assert done.returncode == 0, done.stderr[-2000:]
-        summary = json.loads((tmp_path / arch / "summary.json").read_text())
-        assert summary["status"] == "ok" and summary["scheme"] == "dfsph" and summary["arch"] == arch
-        figures[arch] = (summary["steps"], summary["dfsph"]["divergence_iterations_mean"],
-                         summary["dfsph"]["density_iterations_mean"])
-        runs[arch] = read_columns(tmp_path / arch / "probes.csv")
+    summaries, runs = cpu_and_vulkan_runs(tmp_path, "dfsph")
+    figures = {arch: (s["steps"], s["dfsph"]["divergence_iterations_mean"], s["dfsph"]["density_iterations_mean"])
+               for arch, s in summaries.items()}
     assert figures["vulkan"] == figures["cpu"] and figures["cpu"][1] >= 1.0
     cpu, gpu = runs["cpu"], runs["vulkan"]
     assert len(cpu["t"]) == len(gpu["t"]) == 21
