@@ -1,6 +1,6 @@
-"""Where a Symplectic step's wall time goes on CPU: kernels, thread hand-overs, Python.
+"""Where a step's wall time goes on CPU: kernels, thread hand-overs, Python.
 
-    python benchmarks/step_profile.py [--dp 0.008] [--steps 100] [--threads 2]
+    python benchmarks/step_profile.py [--dp 0.008] [--steps 100] [--threads 2] [--scheme dfsph]
 
 Prints, for variation 1 at one dp:
 1. the wall time of a step, the process CPU time per step, and their ratio (how many
@@ -64,6 +64,7 @@ def main(argv=None) -> int:
     p.add_argument("--dp", type=float, default=0.008)
     p.add_argument("--steps", type=int, default=100)
     p.add_argument("--threads", type=int, default=0, help="CPU threads (default: Taichi's, one per core)")
+    p.add_argument("--scheme", default="wcsph", help="time.scheme: wcsph (default) or dfsph")
     args = p.parse_args(argv)
 
     import taichi as ti
@@ -77,10 +78,11 @@ def main(argv=None) -> int:
     backend.init("cpu", "f64", **options)
 
     from tisph.config import load_settings
-    from tisph.solver import Solver
+    from tisph.schemes import new_solver
 
-    solver = Solver(load_settings(SCENE, {"resolution.dp": args.dp}))
+    solver = new_solver(load_settings(SCENE, {"resolution.dp": args.dp, "time.scheme": args.scheme}))
     solver.warm_up()
+    solver.advance(0.5, 10**6)  # the sloshing under way
     for _ in range(10):
         solver.step()
     ti.sync()
