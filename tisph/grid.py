@@ -116,6 +116,11 @@ class Grid:
 
     @ti.kernel
     def sort(self):
+        """`_sort` as a launch of its own."""
+        self._sort()
+
+    @ti.func
+    def _sort(self):
         """Counting sort by cell; permutes `self.ps.state` and fills `self.ps.cell` (sorted order).
 
         Loops over cells run serially: they are short, and on CPU a parallel

@@ -64,6 +64,11 @@ class PressurePasses:
 
     @ti.kernel
     def neighbours(self, models: ti.template()) -> ti.i32:
+        """`_neighbours` as a launch of its own."""
+        return self._neighbours(models)
+
+    @ti.func
+    def _neighbours(self, models: ti.template()):
         """List the partners, sum rho and alpha; returns how many particles had more partners
         than the list holds."""
         ps, grid = self.ps, self.grid
@@ -123,6 +128,11 @@ class PressurePasses:
 
     @ti.kernel
     def stress(self, models: ti.template()):
+        """`_stress` as a launch of its own."""
+        self._stress(models)
+
+    @ti.func
+    def _stress(self, models: ti.template()):
         """The turbulence model's T = tau / rho of each fluid particle, from its velocity gradient."""
         ps = self.ps
         consts = pair_constants(self.prm, models)
@@ -143,6 +153,11 @@ class PressurePasses:
 
     @ti.kernel
     def non_pressure(self, models: ti.template()):
+        """`_non_pressure` as a launch of its own."""
+        self._non_pressure(models)
+
+    @ti.func
+    def _non_pressure(self, models: ti.template()):
         """Each fluid particle's acceleration from gravity, the viscosity model and the turbulence
         stress into `acc`; max |v| and max |acc| into `v_max`, `acc_max`."""
         ps = self.ps
@@ -181,6 +196,11 @@ class PressurePasses:
 
     @ti.kernel
     def accelerate(self, dt: float):
+        """`_accelerate` as a launch of its own."""
+        self._accelerate(dt)
+
+    @ti.func
+    def _accelerate(self, dt):
         """Keep level n (for `back_to_level_n`), then v* = v + dt acc of the fluid."""
         ps = self.ps
         ti.loop_config(serialize=self.serial)
@@ -191,6 +211,11 @@ class PressurePasses:
 
     @ti.kernel
     def pressure(self, q: ti.template(), q_v: ti.template()):
+        """`_pressure` as a launch of its own."""
+        self._pressure(q, q_v)
+
+    @ti.func
+    def _pressure(self, q: ti.template(), q_v: ti.template()):
         """p = rho^2 (q + q_v): the pressure both solves of the last step applied, which the
         probes read.  The divergence solve takes back the part of the density solve's push
         that only moved particles to rho0, so the sum is the quieter (p_low's row-to-row

@@ -268,10 +268,15 @@ class PressureSolve:
     @ti.kernel
     def solve(self, dt: float, q: ti.template(), divergence: ti.template(), scale: float, tolerance: float,
               worst: float, cap: ti.i32, passes: ti.i32) -> ti.i32:
-        """A whole solve in one launch (on one thread: the loops inside a while run serially):
-        iterate until the mean error is within `tolerance` and the largest within `worst`, then
-        release the particles in tension and go on, `passes` times at most; `cap` iterations
-        in all at most.  Returns the iterations."""
+        """`_solve` as a launch of its own."""
+        return self._solve(dt, q, divergence, scale, tolerance, worst, cap, passes)
+
+    @ti.func
+    def _solve(self, dt, q: ti.template(), divergence: ti.template(), scale, tolerance, worst, cap, passes):
+        """A whole solve (on one thread: the loops inside a while run serially): iterate until
+        the mean error is within `tolerance` and the largest within `worst`, then release the
+        particles in tension and go on, `passes` times at most; `cap` iterations in all at
+        most.  Returns the iterations."""
         self._select(dt, q, divergence)
         error = self._restart(q, scale)
         done, left = 0, passes
@@ -289,6 +294,11 @@ class PressureSolve:
 
     @ti.kernel
     def finish(self, dt: float):
+        """`_finish` as a launch of its own."""
+        self._finish(dt)
+
+    @ti.func
+    def _finish(self, dt):
         """The fluid takes the push of the solved q: v -= dt u(q) (`u` holds it)."""
         ps = self.ps
         ti.loop_config(serialize=self.serial)

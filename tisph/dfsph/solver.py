@@ -27,6 +27,7 @@ from ..scene import FLUID
 from ..solver_base import SolverBase
 from ..stepping.integrators import Integrator
 from ..stepping.rules import flow_time_step
+from . import launch
 from .passes import PressurePasses
 from .solve import PressureSolve
 
@@ -50,6 +51,12 @@ class Drift(Integrator):
 
     @ti.kernel
     def drift(self, dt: float, shift: float, tank_v: float) -> ti.i32:
+        """`_drift` as a launch of its own."""
+        return self._drift(dt, shift, tank_v)
+
+    @ti.func
+    def _drift(self, dt, shift, tank_v):
+        """Returns how many fluid particles it excluded (`excluded` holds them by cause)."""
         rho0 = self.prm.rho0[None]
         self.clear_exclusions()
         n_new = 0
@@ -91,6 +98,8 @@ class DfsphSolver(SolverBase):
         self.solver = PressureSolve(self.particles, self.passes, self.prm, self.real, self._serial)
         tank = (self.initial.length, self.initial.height, self.initial.dx, self.initial.dz, settings["tank.lid"])
         self.integrator = Drift(self.particles, self.grid, self.prm, tank, self._serial)
+        self.launch = launch.SerialSteps(self.particles, self.grid, self.passes, self.solver, self.integrator,
+                                         self.real, WORST, DENSITY_PASSES)
         self._fresh = False  # the cells, list, density and factor belong to the positions
         self._clear_figures()
         self._ready()
@@ -149,10 +158,19 @@ class DfsphSolver(SolverBase):
         self.sorts += 1
         overflow = self.passes.neighbours(self.models)
         self._fresh = True
-        if overflow:
-            return self._fail(f"{overflow} fluid particles had more than {self.passes.max_neighbours} neighbours "
-                              "within 2h (the fluid is compressed: lower dfsph.cfl or dfsph.density_tolerance)")
-        return True
+        return self._overflowed(overflow) if overflow else True
+
+    def _overflowed(self, overflow: int) -> bool:
+        return self._fail(f"{overflow} fluid particles had more than {self.passes.max_neighbours} neighbours "
+                          "within 2h (the fluid is compressed: lower dfsph.cfl or dfsph.density_tolerance)")
+
+    def _not_converged(self, name: str) -> bool:
+        """The run fails: solve `name` hit the iteration cap far from its tolerance."""
+        error, cap = self.last_error[name], self.settings["dfsph.max_iterations"]
+        what = (f"mean density error {100 * error:.3g}%" if name == "density"
+                else f"mean |D rho / Dt| / rho0 {error:.3g} 1/s")
+        return self._fail(f"the {name} solve did not converge: {what} after {cap} iterations "
+                          "(raise dfsph.max_iterations, or lower dfsph.cfl or dfsph.dt_max)")
 
     def flow_time_step(self) -> float:
         """The step `stepping.rules.flow_time_step` allows after the last non-pressure pass, at
@@ -230,34 +248,73 @@ class DfsphSolver(SolverBase):
         p.accelerate(dt)
         if not self._solve("density", dt, ps.state.q, False, s["dfsph.density_tolerance"]):
             self._back_to_level_n()
-            return self._fail(f"the density solve did not converge: mean density error "
-                              f"{100 * self.last_error['density']:.3g}% after {s['dfsph.max_iterations']} "
-                              "iterations (raise dfsph.max_iterations, or lower dfsph.cfl or dfsph.dt_max)")
+            return self._not_converged("density")
         n_new = self.integrator.drift(dt, motion.position(t + dt), motion.velocity(t + dt))
-        if n_new and not self._exclusions_allowed():
+        return self._after_drift(dt, n_new > 0)
+
+    def _after_drift(self, dt: float, excluded: bool) -> bool:
+        """The rest of a step once the fluid has drifted (`excluded`: some particles were): the
+        exclusion limit, the sort and list, the divergence solve, the clock, the pressure."""
+        ps = self.particles
+        if excluded and not self._exclusions_allowed():
             self._back_to_level_n()
             return False
         if not self._refresh():
             self._back_to_level_n()
             return False
-        if not self._solve("divergence", dt, ps.state.q_v, True, s["dfsph.divergence_tolerance"]):
+        if not self._solve("divergence", dt, ps.state.q_v, True, self.settings["dfsph.divergence_tolerance"]):
             self._back_to_level_n()
-            return self._fail(f"the divergence solve did not converge: mean |D rho / Dt| / rho0 "
-                              f"{self.last_error['divergence']:.3g} 1/s after {s['dfsph.max_iterations']} "
-                              "iterations (raise dfsph.max_iterations, or lower dfsph.cfl or dfsph.dt_max)")
-        self.t, self.dt, self.steps = t + dt, dt, self.steps + 1
-        p.pressure(ps.state.q, ps.state.q_v)  # `p` is not permuted by the sorts: the live colours read it
+            return self._not_converged("divergence")
+        self.t, self.dt, self.steps = self.t + dt, dt, self.steps + 1
+        self.passes.pressure(ps.state.q, ps.state.q_v)  # `p` is not permuted by the sorts: the live colours read it
         return True
 
     def advance(self, t_stop: float = math.inf, max_steps: int = STEPS_PER_ADVANCE) -> bool:
         """Steps until t >= t_stop or `max_steps` steps are taken, at least one; False once the
-        run is unstable."""
-        for _ in range(max(1, max_steps)):
-            if not self.step():
-                return False
-            if self.t >= t_stop:
-                break
-        return True
+        run is unstable.  On one CPU thread, with a motion that has a `launch_form`, the steps
+        run in one launch (`launch.SerialSteps`); otherwise one `step()` at a time."""
+        if self.status != "ok":
+            return False
+        if not self._serial or self.motion.launch_form(self.t) is None:
+            for _ in range(max(1, max_steps)):
+                if not self.step():
+                    return False
+                if self.t >= t_stop:
+                    break
+            return True
+        if not self._fresh and not self._refresh():
+            return False
+        s = self.settings
+        done = self.launch.run(self.models, self.t, t_stop, max(1, max_steps), s["dfsph.cfl"], s.dp,
+                               self.dt_max_now(), (s["dfsph.density_tolerance"], s["dfsph.divergence_tolerance"]),
+                               s["dfsph.max_iterations"], self.motion)
+        self._count(done)
+        why = done["why"]
+        if why == launch.REACHED:
+            return True
+        if why == launch.BAD_TIME_STEP:
+            return self.step()  # which takes the same passes and fails with the reason
+        self._fresh = False  # the state is back at level n, or has drifted
+        if why == launch.EXCLUDED_PARTICLES:
+            return self._after_drift(done["dt"], excluded=True)
+        if why == launch.OVERFLOW:
+            return self._overflowed(done["overflow"])
+        return self._not_converged("density" if why == launch.DENSITY_FAILED else "divergence")
+
+    def _count(self, done: dict) -> None:
+        """Take in a launch's steps, time, sorts and solve figures."""
+        self.steps += done["steps"]
+        self.sorts += done["sorts"]
+        self.t = done["t"]
+        if done["steps"]:
+            self.dt = done["dt_done"]
+        self.cap_hits += done["cap_hits"]
+        for k, name in enumerate(SOLVES):
+            ran, total, most = (int(v) for v in done["iterations"][k])
+            if ran:
+                counts = self.iterations[name]
+                counts[0], counts[1], counts[2] = counts[0] + ran, counts[1] + total, max(counts[2], most)
+                self.last_error[name] = float(done["error"][k])
 
     # -- measuring ----------------------------------------------------------
     def measure(self) -> list[float]:

@@ -117,6 +117,11 @@ class Integrator:
 
     @ti.kernel
     def back_to_level_n(self):
+        """`_back_to_level_n` as a launch of its own."""
+        self._back_to_level_n()
+
+    @ti.func
+    def _back_to_level_n(self):
         """Undo the last step: every particle back to the level n kept in the *_n slots.
 
         Particles the step excluded stay marked, so the kept state shows which failed.

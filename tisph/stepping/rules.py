@@ -47,3 +47,18 @@ def flow_time_step(cfl, dp, v_max, acc_max, dt_max):
     if acc_max * dt * dt > cfl * dp:
         dt = ti.sqrt(cfl * dp / acc_max)
     return dt
+
+
+@ti.func
+def tank_motion(t, moving, amplitude, omega, phase):
+    """S(t) and dS/dt of a motion's `launch_form`, A cos(omega t + phase), in f64 as
+    `motion.Sinusoid` computes them in Python, to the bit (its phase is 0, and adding it changes
+    no bit), and `live.motion.AdjustableSinusoid` too, but for the last bit where the compiler
+    fuses the multiply-add (no motion: 0); checked against `step()` by tests/test_stepper.py and
+    tests/test_dfsph_launch.py."""
+    s: ti.f64 = 0.0
+    v: ti.f64 = 0.0
+    if moving:
+        s = amplitude * ti.cos(omega * t + phase)
+        v = -amplitude * omega * ti.sin(omega * t + phase)
+    return s, v

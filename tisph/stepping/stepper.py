@@ -32,7 +32,7 @@ import taichi as ti
 
 from ..forces import CHUNK
 from .integrators import is_finite
-from .rules import cells_hold, cfl_time_step
+from .rules import cells_hold, cfl_time_step, tank_motion
 
 STEPS_PER_LAUNCH = 64  # at most; a launch also ends at a sort, about every 10 steps at dp = 0.008
 # and at most about a second of work (at ~4 M particle-steps/s), so that a run notices a
@@ -80,19 +80,6 @@ class Stepper:
                   moving, amplitude, omega, phase)
         return (self.halted[None] - 1, self.steps[None], self.floor_steps[None], self.t[None], self.dt_done[None],
                 self.dt[None], self.drift[None])
-
-    @ti.func
-    def _tank(self, t, moving, amplitude, omega, phase):
-        """S(t) and dS/dt of the motion's `launch_form`, A cos(omega t + phase), as `motion.Sinusoid`
-        computes them in Python, to the bit (its phase is 0, and adding it changes no bit), and
-        `live.motion.AdjustableSinusoid` too, but for the last bit where the compiler fuses the
-        multiply-add (no motion: 0); checked against step() by tests/test_stepper.py."""
-        s: ti.f64 = 0.0
-        v: ti.f64 = 0.0
-        if moving:
-            s = amplitude * ti.cos(omega * t + phase)
-            v = -amplitude * omega * ti.sin(omega * t + phase)
-        return s, v
 
     @ti.func
     def _kind(self, models: ti.template(), phase):
@@ -183,7 +170,7 @@ class Stepper:
                 half = 0.5 * dt
                 v_max = ti.cast(it.v_max[None], ti.f64)
                 drift = self.drift[None] + half * v_max  # x^{n+1/2} - x^n = dt/2 v^n
-                s_half, v_half = self._tank(t + half, moving, amplitude, omega, phase)
+                s_half, v_half = tank_motion(t + half, moving, amplitude, omega, phase)
                 if not cells_hold(drift, s_half, sorted_at, skin):
                     self._halt(SORT_DUE_MID_STEP)  # the forces at level n stay for Python's step
                 else:
@@ -193,7 +180,7 @@ class Stepper:
         elif kind == 1:
             it.clear_reductions()
         elif kind == 2:
-            self.tank[2], self.tank[3] = self._tank(t + self.dt[None], moving, amplitude, omega, phase)
+            self.tank[2], self.tank[3] = tank_motion(t + self.dt[None], moving, amplitude, omega, phase)
             self.integrator.clear_exclusions()
         else:
             dt = self.dt[None]
@@ -211,7 +198,7 @@ class Stepper:
                 if self.steps[None] >= max_steps or t >= t_stop:
                     self._halt(REACHED)
                 else:
-                    shift, _ = self._tank(t, moving, amplitude, omega, phase)
+                    shift, _ = tank_motion(t, moving, amplitude, omega, phase)
                     if not cells_hold(self.drift[None], shift, sorted_at, skin):
                         self._halt(SORT_DUE)
                     else:
