@@ -1,8 +1,8 @@
 """DFSPH on CPU: steps in one launch on one thread, against one step at a time, and against threads.
 
-    python benchmarks/dfsph_launch.py [--dp 0.02 0.012] [--steps 100] [--rounds 6]
+    python benchmarks/dfsph_launch.py [--dp 0.02 0.012] [--t0 1.0] [--steps 100] [--rounds 6]
 
-For each dp, variation 1 runs to t = 1 s (the sloshing under way) and its state is kept; then,
+For each dp, variation 1 runs to `--t0` (the sloshing under way) and its state is kept; then,
 from that state, in turns (the order rotating each round, so that the machine's drift hits
 all alike), `--steps` steps are timed three ways:
 
@@ -22,7 +22,7 @@ from pathlib import Path
 SCENE = Path(__file__).resolve().parent.parent / "scenes" / "sloshing_v1.toml"
 
 
-def compare(dp: float, steps: int, rounds: int) -> None:
+def compare(dp: float, t0: float, steps: int, rounds: int) -> None:
     from tisph.config import load_settings
     from tisph.schemes import new_solver
 
@@ -30,8 +30,8 @@ def compare(dp: float, steps: int, rounds: int) -> None:
     one, threads = new_solver(settings, parallel=False), new_solver(settings, parallel=True)
     for solver in (one, threads):
         solver.warm_up()
-    while one.t < 1.0:
-        assert one.advance(1.0), one.reason
+    while one.t < t0:
+        assert one.advance(t0), one.reason
     saved = one.save_state()
 
     def timed(solver, by_launch: bool) -> float:
@@ -59,11 +59,12 @@ def compare(dp: float, steps: int, rounds: int) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--dp", type=float, nargs="+", default=[0.02, 0.012])
+    ap.add_argument("--t0", type=float, default=1.0)
     ap.add_argument("--steps", type=int, default=100)
     ap.add_argument("--rounds", type=int, default=6)
     args = ap.parse_args()
     for dp in args.dp:
-        compare(dp, args.steps, args.rounds)
+        compare(dp, args.t0, args.steps, args.rounds)
 
 
 if __name__ == "__main__":

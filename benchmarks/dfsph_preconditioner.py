@@ -46,7 +46,7 @@ def capture(dp: float, t0: float):
         if divergence and not held:
             held.update(b=solve.rhs.to_numpy(), q=q.to_numpy(), active=solve.active.to_numpy() == 1, scale=scale,
                         state=d.particles.state.to_numpy(), count=lists.count.to_numpy(),
-                        partner=lists.partner.to_numpy(), factor=lists.factor.to_numpy(), alpha=lists.alpha.to_numpy())
+                        partner=lists.partner.to_numpy(), factor=lists.factor.to_numpy().astype(np.float64), alpha=lists.alpha.to_numpy())
         return error
 
     solve.begin = begin_and_keep

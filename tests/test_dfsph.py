@@ -104,7 +104,8 @@ def _system(solver):
     ps, lists = solver.particles, solver.passes
     st = ps.state.to_numpy()
     x, fluid, m = st["x"], st["kind"] == 0, solver.prm.get("m")
-    count, partner, factor = lists.count.to_numpy(), lists.partner.to_numpy(), lists.factor.to_numpy()
+    count, partner = lists.count.to_numpy(), lists.partner.to_numpy()
+    factor = lists.factor.to_numpy().astype(np.float64)  # F is kept in 32 bits (passes.FACTOR_TYPE)
     n = ps.n
     grad = {}
     for a in range(n):

@@ -60,7 +60,7 @@ class SolverBase:
         self.initial = build_particles(settings)
         self.particles = Particles(self.initial, self.real, shift=self.motion.position(0.0), extra=self.extra_state)
         cpu, n = arch == "cpu", self.particles.n
-        self._serial = cpu and n < SERIAL_BELOW if parallel is None else not parallel
+        self._serial = cpu and n < self.serial_below() if parallel is None else not parallel
         serial_sort = cpu and n < SERIAL_SORT_BELOW if parallel is None else not parallel
         period = self.initial.length if settings["domain.periodic_x"] else 0.0
         self.skin = 0.0 if period else skin  # a periodic x wraps positions, which old cells would not follow
@@ -70,6 +70,10 @@ class SolverBase:
         self.models = Models.from_settings(settings)
         self.prm = RuntimeParams(self.real)
         self.set_runtime_params()
+
+    def serial_below(self) -> int:
+        """Below this many particles the scheme runs on one CPU thread (SERIAL_BELOW)."""
+        return SERIAL_BELOW
 
     def _ready(self) -> None:
         """The probes, the clock, the boundary in place, and the state `restart` returns to."""

@@ -1,4 +1,4 @@
-"""DFSPH's steps in one CPU launch, on one thread (below `solver_base.SERIAL_BELOW` particles).
+"""DFSPH's steps in one CPU launch, on one thread (below `DfsphSolver.serial_below()` particles).
 
 At dp = 0.02 (variation 1, 3,510 particles) a step of `DfsphSolver.step` is ten launches and
 five reads of a scalar: 1.35 ms of its 5.6 ms went outside the kernels (2 cores, 2026-12-21,

@@ -28,6 +28,12 @@ from ..scene import FLUID
 # cannot meet, would leave the system without a solution (a null space with a right-hand side).
 WALL_SHARE = 0.1
 MAX_NEIGHBOURS = 40  # partners within 2h: ~21 at rest (Wendland, h = 1.3 dp)
+# Each listed pair's F is kept in 32 bits whatever the precision: the passes over the list are
+# bound by memory (1.1-1.2x a step at dp 0.008 in f64, docs/dfsph.md), and F rounded to 6e-8
+# is the same from both sides of a pair (the same |r|), so the system stays symmetric and
+# positive semi-definite, far finer than the solves' tolerances (1e-3).  The factor alpha sums
+# the rounded F too: it stays the exact diagonal of the system the passes apply.
+FACTOR_TYPE = ti.f32
 
 
 @ti.data_oriented
@@ -39,7 +45,7 @@ class PressurePasses:
         n = ps.n
         self.max_neighbours = MAX_NEIGHBOURS
         self.partner = ti.field(ti.i32, (n, MAX_NEIGHBOURS))
-        self.factor = ti.field(real, (n, MAX_NEIGHBOURS))  # F_ab of each listed partner
+        self.factor = ti.field(FACTOR_TYPE, (n, MAX_NEIGHBOURS))  # F_ab of each listed partner
         self.count = ti.field(ti.i32, n)
         self.alpha = ti.field(real, n)
         self.v_max = ti.field(real, ())
@@ -94,7 +100,7 @@ class PressurePasses:
                         r2 = r.dot(r)
                         if r2 < support2 and b != a:
                             dist = ti.sqrt(r2)
-                            f = kernels.grad_factor_q(models.kernel, dist * inv_h, a_h2)
+                            f = ti.cast(kernels.grad_factor_q(models.kernel, dist * inv_h, a_h2), FACTOR_TYPE)
                             w = m * kernels.w(models.kernel, dist, h)
                             rho += w
                             g = m * f * r

@@ -40,6 +40,11 @@ WORST = 10.0  # a solve also goes on while one particle's error is above this ma
 # pass, keeps its negative pressures (without them, as Bender & Koschier's one-sided update,
 # p_low's error against the dp 0.005 WCSPH run grew from 233 to 1088 Pa at dp 0.02, 0-3 s).
 DENSITY_PASSES = 3
+# On one CPU thread the steps run in one launch (`launch.SerialSteps`).  On the 2-core VM that
+# beat Taichi's thread pool at every size measured up to 18,396 particles (1.65x at dp 0.008,
+# 1.50x at dp 0.012) and tied it at 45,012 (dp 0.005; benchmarks/dfsph_launch.py, 2026-12-21),
+# so a run takes one thread below this many particles over the pool's threads: 30,000 on two.
+ONE_THREAD_PARTICLES = 60_000
 
 
 @ti.data_oriented
@@ -103,6 +108,12 @@ class DfsphSolver(SolverBase):
         self._fresh = False  # the cells, list, density and factor belong to the positions
         self._clear_figures()
         self._ready()
+
+    def serial_below(self) -> int:
+        """ONE_THREAD_PARTICLES over the CPU threads (`TI_CPU_MAX_NUM_THREADS`, else the cores)."""
+        from taichi.lang import impl
+
+        return ONE_THREAD_PARTICLES // max(1, impl.current_cfg().cpu_max_num_threads)
 
     def _hydrostatic_warm_start(self) -> None:
         """q = g depth / rho0 below the still level (p = rho0 g depth), walls too (they are
