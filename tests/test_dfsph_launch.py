@@ -83,6 +83,16 @@ def test_advance_gives_the_run_of_step_by_step_to_the_bit(shaken, launches, phys
     assert len(launches) < 10 and sum(n for _, n in launches) == 120  # many steps a launch
 
 
+def test_a_launch_holds_at_most_its_share_of_particle_steps(shaken, launches, monkeypatch):
+    """A launch ends after PARTICLE_STEPS_PER_LAUNCH / n steps (a run notices a signal and shows
+    its progress within about a second); cut short so, the run is the same."""
+    solver = shared_solver(shaken())
+    monkeypatch.setattr(launch, "PARTICLE_STEPS_PER_LAUNCH", 3 * solver.n_particles)
+    fused = record(stepped(solver, 20, advance=True))
+    assert_same_run(fused, record(stepped(shared_solver(shaken()), 20, advance=False)))
+    assert max(n for _, n in launches) == 3 and len(launches) == 7
+
+
 def test_advance_stops_at_the_first_step_past_t_stop(shaken, launches):
     solver = stepped(shared_solver(shaken()), 5, advance=False)
     t_stop = solver.t + 7.5 * solver.dt

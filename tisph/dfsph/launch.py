@@ -5,8 +5,10 @@ five reads of a scalar: 1.35 ms of its 5.6 ms went outside the kernels (2 cores,
 `benchmarks/step_profile.py --scheme dfsph`).  `SerialSteps.run` takes the steps in one launch
 instead: the same passes in the same order, each the `ti.func` that a launch of `step` calls,
 the time step by the same `stepping.rules.flow_time_step`, and the tank by its motion's
-`launch_form` in f64 (`stepping.rules.tank_motion`), so that a run reaches the same state to
-the bit either way (tests/test_dfsph_launch.py).  The launch halts where Python must take
+`launch_form` in f64 (`stepping.rules.tank_motion`), so that an f64 run reaches the same state
+to the bit either way (tests/test_dfsph_launch.py).  In f32 the compiler contracts the
+non-pressure pass differently inside the launch: the accelerations part in the last bit
+(9e-10 m/s^2 after two steps at dp 0.02), and the runs by round-off from there.  The launch halts where Python must take
 over: a time step that is not finite, a solve that failed or a list that overflowed (the
 state back at level n, as `step` leaves it), particles excluded (Python decides whether the
 run goes on, and takes the rest of that step itself), or `t_stop` or `max_steps` reached.
@@ -16,6 +18,10 @@ import taichi as ti
 from ..stepping.integrators import is_finite
 from ..stepping.rules import flow_time_step, tank_motion
 
+# A launch takes at most this many particle-steps, about a second of work (0.6-1.0 M particle-
+# steps/s on one thread), so that a run notices a signal and shows its progress within that:
+# 64 steps (`advance`'s default) at dp 0.02, 32 at dp 0.008.
+PARTICLE_STEPS_PER_LAUNCH = 600_000
 # why a launch halted
 REACHED, BAD_TIME_STEP, DENSITY_FAILED, EXCLUDED_PARTICLES, OVERFLOW, DIVERGENCE_FAILED = range(6)
 DENSITY, DIVERGENCE = 0, 1  # the solves' rows in `iterations` and `error` (solver.SOLVES' order)
@@ -47,6 +53,7 @@ class SerialSteps:
         """Steps from time t, the list fresh; returns what the launch did (see `_run`)."""
         moving, amplitude, omega, phase = motion.launch_form(t)
         self.t[None] = t
+        max_steps = min(max_steps, max(1, PARTICLE_STEPS_PER_LAUNCH // self.ps.n))
         self._run(models, max_steps, min(t_stop, 1e300), cfl, dp, dt_max, tolerances[0], tolerances[1], cap,
                   moving, amplitude, omega, phase)  # no inf: the kernel's fast math assumes none
         return {"why": self.halted[None], "steps": self.steps[None], "sorts": self.sorts[None],
