@@ -51,8 +51,9 @@ class ProbeSet:
             self.slices.append(slice(begin, len(points)))
         self.n_points = max(len(points), 1)
         self.points = ti.Vector.field(2, real, self.n_points)
-        self.vol = ti.field(real, self.n_points)
-        self.pvol = ti.field(real, self.n_points)
+        # each point's kernel-weighted fluid volume and pressure x volume, written by `_sample`
+        # straight into this array (a field's to_numpy costs ~0.12 ms a call on CPU, the sample 0.04)
+        self.sums = np.zeros((self.n_points, 2), dtype=np.dtype(to_numpy_type(real)))
         self.dp = dp
         self.z_top = ti.field(real, ())
         if points:
@@ -63,7 +64,7 @@ class ProbeSet:
         return [p.name for p in self.probes]
 
     @ti.kernel
-    def _sample(self, models: ti.template(), shift: float):
+    def _sample(self, models: ti.template(), shift: float, sums: ti.types.ndarray()):
         h, m = self.prm.h[None], self.prm.m[None]
         ti.loop_config(serialize=self.serial)
         for k in range(self.n_points):
@@ -80,8 +81,8 @@ class ProbeSet:
                             wv = kernels.w(models.kernel, ti.sqrt(r2), h) * m / self.ps.state.rho[b]
                             vol += wv
                             pvol += wv * self.ps.p[b]
-            self.vol[k] = vol
-            self.pvol[k] = pvol
+            sums[k, 0] = vol
+            sums[k, 1] = pvol
 
     @ti.kernel
     def _highest(self, x_probe: float, window: float, rho_top: float) -> int:
@@ -110,8 +111,8 @@ class ProbeSet:
         """Probe values, in declaration order; the grid must be freshly sorted."""
         if not self.probes:
             return []
-        self._sample(models, shift)
-        vol, pvol = self.vol.to_numpy(), self.pvol.to_numpy()
+        self._sample(models, shift, self.sums)
+        vol, pvol = self.sums[:, 0], self.sums[:, 1]
         values = []
         for p, sl in zip(self.probes, self.slices):
             if p.type == "elevation" and p.method == "max_particle":
