@@ -99,6 +99,16 @@ def small_settings():
     return make
 
 
+def stepped(solver, n, advance):
+    """n steps by step() or by advance() (fewer if the run fails); the solver (tests/test_stepper.py and
+    tests/test_dfsph_launch.py compare the two ways)."""
+    target = solver.steps + n
+    while solver.steps < target:
+        if not (solver.advance(max_steps=target - solver.steps) if advance else solver.step()):
+            break
+    return solver
+
+
 def advance_to(solver, t_end: float):
     """Step until t >= t_end or the run fails, by `Solver.advance`: several steps a launch
     where it can, as `tisph run` steps (tests/test_stepper.py checks that this is the run of

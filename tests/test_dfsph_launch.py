@@ -11,7 +11,7 @@ import pytest
 
 from tisph.dfsph import launch
 
-from conftest import shared_solver
+from conftest import shared_solver, stepped
 
 SHAKEN = {"motion": {"type": "sinusoid", "amplitude": 0.02, "period": 0.3},
           "time": {"scheme": "dfsph"},
@@ -39,15 +39,6 @@ def launches(monkeypatch):
 
     monkeypatch.setattr(launch.SerialSteps, "run", recorded)
     return seen
-
-
-def stepped(solver, n, advance):
-    """n steps by step() or by advance() (fewer if the run fails); the solver."""
-    target = solver.steps + n
-    while solver.steps < target:
-        if not (solver.advance(max_steps=target - solver.steps) if advance else solver.step()):
-            break
-    return solver
 
 
 def record(solver):

@@ -10,7 +10,7 @@ import pytest
 
 from tisph.stepping import stepper
 
-from conftest import shared_solver
+from conftest import shared_solver, stepped
 
 STEPS = 150
 COLUMN = {"depth": 0.2, "x_min": 0.0, "x_max": 0.15}
@@ -37,15 +37,6 @@ def launches(monkeypatch):
 
     monkeypatch.setattr(stepper.Stepper, "run", recorded)
     return seen
-
-
-def stepped(solver, n, advance):
-    """n steps by step() or by advance() (fewer if the run fails); the solver."""
-    target = solver.steps + n
-    while solver.steps < target:
-        if not (solver.advance(max_steps=target - solver.steps) if advance else solver.step()):
-            break
-    return solver
 
 
 def record(solver):

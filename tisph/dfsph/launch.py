@@ -8,10 +8,12 @@ the time step by the same `stepping.rules.flow_time_step`, and the tank by its m
 `launch_form` in f64 (`stepping.rules.tank_motion`), so that an f64 run reaches the same state
 to the bit either way (tests/test_dfsph_launch.py).  In f32 the compiler contracts the
 non-pressure pass differently inside the launch: the accelerations part in the last bit
-(9e-10 m/s^2 after two steps at dp 0.02), and the runs by round-off from there.  The launch halts where Python must take
-over: a time step that is not finite, a solve that failed or a list that overflowed (the
-state back at level n, as `step` leaves it), particles excluded (Python decides whether the
-run goes on, and takes the rest of that step itself), or `t_stop` or `max_steps` reached.
+(9e-10 m/s^2 after two steps at dp 0.02), and the runs by round-off from there.
+
+The launch halts where Python must take over: a time step that is not finite, a solve that
+failed or a list that overflowed (the state back at level n, as `step` leaves it), particles
+excluded (Python decides whether the run goes on, and takes the rest of that step itself), or
+`t_stop` or `max_steps` reached.
 """
 import taichi as ti
 

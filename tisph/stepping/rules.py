@@ -1,10 +1,11 @@
-"""The rules of a step: those Python (`Solver.step`) and the fused launch (`Stepper`) both apply,
-and DFSPH's time step from the flow.
+"""The rules of a step: those Python (`Solver.step`, `DfsphSolver.step`) and the fused launches
+(`stepping.stepper.Stepper`, `dfsph.launch.SerialSteps`) both apply, DFSPH's time step from the
+flow, and the tank's motion as those launches compute it.
 
-Each is a `ti.pyfunc`: the same source runs in Python on Python floats and inside a kernel
-in f64, so the rule is written once and both paths round alike (the square root is
+Each rule is a `ti.pyfunc`: the same source runs in Python on Python floats and inside a
+kernel in f64, so the rule is written once and both paths round alike (the square root is
 correctly rounded in both; min is written as Python's builtin min, so a NaN falls out the
-same way).
+same way).  `tank_motion` is the kernel's side of `motion.Sinusoid` (a `ti.func`).
 """
 import taichi as ti
 
