@@ -65,6 +65,7 @@ def synthetic_pass(n: int, repeats: int = 500) -> None:
     import taichi as ti
 
     from tisph import backend
+    from tisph.bench import timed_calls
 
     backend.init("cpu", "f64")
     partners = 21
@@ -101,12 +102,7 @@ def synthetic_pass(n: int, repeats: int = 500) -> None:
     for _ in range(3):
         for name, kernel in ways.items():
             kernel()
-            ti.sync()
-            t0 = time.perf_counter()
-            for _ in range(repeats):
-                kernel()
-            ti.sync()
-            us[name].append((time.perf_counter() - t0) / repeats * 1e6)
+            us[name].append(timed_calls(kernel, repeats, ti.sync) * 1e6)
     print(f"synthetic list pass, {n} particles x {partners} partners: " + ", ".join(
         f"{name} {statistics.median(v):.0f} us ({min(v):.0f}-{max(v):.0f})" for name, v in us.items()), flush=True)
 

@@ -46,16 +46,13 @@ def hand_over_costs(ti, repeats: int = 2000) -> dict[str, float]:
         for i in range(4096):
             a[i] += 1.0
 
+    from tisph.bench import timed_calls
+
     out = {}
     for name, kernel in (("one parallel loop", parallel_one), ("one serial loop", serial_one),
                          ("four parallel loops", parallel_four)):
         kernel()
-        ti.sync()
-        t0 = time.perf_counter()
-        for _ in range(repeats):
-            kernel()
-        ti.sync()
-        out[name] = (time.perf_counter() - t0) / repeats * 1e6
+        out[name] = timed_calls(kernel, repeats, ti.sync) * 1e6
     return out
 
 

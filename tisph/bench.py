@@ -91,7 +91,8 @@ class LaunchCounter:
         kernel_impl.Kernel.__call__ = self._call
 
 
-def _timed(fn, repeats: int, sync) -> float:
+def timed_calls(fn, repeats: int, sync) -> float:
+    """Seconds a call of fn, over `repeats` calls between two syncs (benchmarks use it too)."""
     sync()
     t0 = time.perf_counter()
     for _ in range(repeats):
@@ -144,10 +145,10 @@ def bench_one(scene: str, dp: float, steps: int, arch: str = "cpu", precision: s
     per_step = {k: v / split_taken for k, v in timer.seconds.items()}
     per_step["other"] = max(0.0, split_s / split_taken - sum(per_step.values()))
 
-    probes_s = _timed(lambda: solver.probes.measure(solver.models, solver.tank_x()), 10, ti.sync)
+    probes_s = timed_calls(lambda: solver.probes.measure(solver.models, solver.tank_x()), 10, ti.sync)
     with tempfile.TemporaryDirectory() as tmp:
         writer = SnapshotWriter(Path(tmp), {"dp": dp})
-        output_s = _timed(lambda: writer.write(solver.t, solver.steps, solver.tank_x(), solver.snapshot_fields()),
+        output_s = timed_calls(lambda: writer.write(solver.t, solver.steps, solver.tank_x(), solver.snapshot_fields()),
                           2, ti.sync)
         writer.close()
     dt = sim / taken

@@ -52,7 +52,8 @@ class ProbeSet:
         self.n_points = max(len(points), 1)
         self.points = ti.Vector.field(2, real, self.n_points)
         # each point's kernel-weighted fluid volume and pressure x volume, written by `_sample`
-        # straight into this array (a field's to_numpy costs ~0.12 ms a call on CPU, the sample 0.04)
+        # straight into this array: a field's to_numpy costs ~0.12 ms a call on CPU, the sample
+        # 0.04 (`tisph bench`, DFSPH at dp 0.02: probes 0.76 ms a call with two, 0.09 with this)
         self.sums = np.zeros((self.n_points, 2), dtype=np.dtype(to_numpy_type(real)))
         self.dp = dp
         self.z_top = ti.field(real, ())
