@@ -4,7 +4,10 @@ water, every step's tolerance, a shaken tank's volume, the scheme switch and a f
 On the small tank (0.3 m wide, 0.2 m deep, dp = 0.01 m) the still water settles in a standing
 wave: max |eta| 1.9, 2.2, 1.2, 1.0, 1.3 mm over the half seconds from 0.5 to 3 s (WCSPH:
 0.2-0.6 mm), and the pressure at depth 3.0-4.0 % above rho g depth over 0.5-1.5 s, then
-1.7-2.7 % over 1.5-3 s (WCSPH: 0.1-2.9 %).  The discrete gradient of a linear field on this
+1.7-2.7 % over 1.5-3 s (WCSPH: 0.1-2.9 %).  At 0.1 m deep it settles from 2.8-3.3 % above
+rho g depth (1,008-1,013 Pa) to 1.2-2.1 % (993-1,002 Pa) somewhere in 1.5-2.5 s, at a moment
+that moves with round-off (`physics.alpha` moved by 1e-7 moves it by up to half a second), and
+from 2.5 to 5 s it stays within 0.6 %.  The discrete gradient of a linear field on this
 lattice is 3.6 % weak (Wendland, h = 1.3 dp), so a still column needs a pressure up to that
 much above rho g depth where the lattice is whole; at h = 1.5 dp, 0.8 % weak, the column is
 within 1 % of rho g depth at depths of 0.05 and 0.10 m.
@@ -31,22 +34,25 @@ def still():
     solver = new_solver(settings_from_dict(merge(SMALL_TANK, {**DFSPH, "probes": PROBES})))
     assert isinstance(solver, DfsphSolver)
     rows, errors = [], []
-    while solver.t < 2.5:
+    while solver.t < 4.5:
         assert solver.step(), solver.reason
         errors.append((solver.last_error["density"], solver.last_error["divergence"]))
-        if solver.t > 1.5 and solver.steps % 5 == 0:
+        if solver.t > 2.0 and solver.steps % 5 == 0:
             rows.append([solver.t, *solver.measure()])
     return solver, np.array(rows), np.array(errors)
 
 
 def test_still_water_is_hydrostatic_and_stays_still(still):
+    """From 2 s on, once the column has settled (the pressure at 0.1 m settles by about 1 %
+    somewhere in 1.5-2.5 s, at a moment that moves with round-off: the module's docstring), the pressure is
+    within 1 % from the first half second to the last, 2 s later."""
     solver, rows, _ = still
-    late = rows[:, 0] > 2.0
+    first, last = rows[:, 0] < 2.5, rows[:, 0] >= 4.0
     for i, z in enumerate(ZS):
-        ratio = rows[late, 2 + i].mean() / (1000.0 * 9.81 * (DEPTH - z))
+        ratio = rows[last, 2 + i].mean() / (1000.0 * 9.81 * (DEPTH - z))
         assert 1.0 < ratio < 1.036  # rho g depth, and up to the 3.6 % the lattice's gradient misses
-        assert rows[~late, 2 + i].mean() == pytest.approx(rows[late, 2 + i].mean(), rel=0.01)  # no drift
-    assert np.abs(rows[late, 1]).max() < 0.2 * 0.01  # the surface within dp/5 of the still level
+        assert rows[first, 2 + i].mean() == pytest.approx(rows[last, 2 + i].mean(), rel=0.01)  # no drift
+    assert np.abs(rows[:, 1]).max() < 0.2 * 0.01  # the surface within dp/5 of the still level
     assert np.abs(solver.fluid_state()["v"]).max() < 0.1  # m/s, against sqrt(g h) = 1.4 m/s
     assert solver.active_fluid() == solver.particles.n_fluid
 
@@ -157,6 +163,49 @@ def test_the_density_solve_meets_its_constraint_in_a_numpy_transcription(small_s
     error = np.abs(predicted / 1000.0 - 1.0)[active & fluid]
     assert error.mean() <= tolerance and error.max() <= 10 * tolerance
     assert q[active].min() >= 0.0 and np.all(q[~active] == 0.0)  # no tension: released, off the set
+
+
+def test_taking_particles_off_the_set_keeps_u_and_the_residual_those_of_q(small_settings):
+    """The set-up and each release update u and the residual over two rings of partners, not
+    by a pass over every list (`solve._drop`): after the set-up (q = 0 off the set), a few
+    iterations and a release that takes particles in tension off, u is U q and r is b - A q
+    (walls regularised) of the transcription, to round-off, and r = 0 off the set."""
+    from tisph.dfsph.solve import WALL_REGULARISATION
+
+    solver = new_solver(small_settings(**DFSPH, **SHAKEN))
+    for _ in range(20):
+        assert solver.step(), solver.reason
+    p, ps, solve = solver.passes, solver.particles, solver.solver
+    solver._refresh()
+    U, D, fluid, st = _system(solver)
+    A = D @ U
+    A[~fluid] += WALL_REGULARISATION * np.diag(np.diag(A))[~fluid]
+    p.non_pressure(solver.models)
+    dt = solver.flow_time_step()
+    p.accelerate(dt)
+    q = ps.state.q
+    b = (st["rho"] + dt * (D @ ps.state.v.to_numpy().reshape(-1)) - 1000.0) / dt ** 2
+
+    def check(after):
+        on, qs = solve.active.to_numpy() == 1, q.to_numpy()
+        u, r = solve.u.to_numpy(), solve.r.to_numpy()
+        push = (U @ qs).reshape(-1, 2)
+        assert np.allclose(u[fluid], push[fluid], rtol=0.0, atol=1e-10 * np.abs(push).max()), after
+        residual = b - A @ qs
+        assert np.allclose(r[on], residual[on], rtol=0.0, atol=1e-10 * np.abs(b[on]).max()), after
+        assert np.all(qs[~on] == 0.0) and np.all(r[~on] == 0.0), after
+        return on
+
+    solve.begin(dt, q, False, dt * dt)
+    before = check("set-up")
+    for _ in range(3):
+        solve.iterate(q, dt * dt)
+    tension = before & (q.to_numpy() < 0.0)
+    assert tension.sum() > 0  # the release below has particles to take off
+    assert solve.release(q) == tension.sum()
+    solve.rescore(q, dt * dt)
+    after = check("release")
+    assert np.array_equal(after, before & ~tension)
 
 
 def test_a_shaken_tank_keeps_its_volume(small_settings):

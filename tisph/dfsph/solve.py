@@ -34,6 +34,11 @@ came out negative (tension at the free surface) off the set and solves again (an
 pass, `release`): setting q to 0 after a solve instead leaves a push that no longer balances,
 which set off the bottom corners of the 0.6 m deep tank at dp 0.01 within 30 steps.  The
 velocity takes the push of the solved q.
+
+u is linear in q, so a particle taken off the set (q_a to 0: at the set-up, where the last
+step's q meets the new set, and at a release) changes u over its partners and the residual
+over two rings of them only; `_drop` updates both there, where a pass over every list would
+recompute them (docs/dfsph.md: 1.05-1.07x a step at dp 0.02, 1.045x at 0.008).
 """
 import taichi as ti
 
@@ -75,27 +80,47 @@ class PressureSolve:
 
     # -- the operator ----------------------------------------------------------
     @ti.func
+    def _push_term(self, a, j, b, xa, s):
+        """m F_ab s r_ab = s m grad W_ab: partner j (= b) of a's share of u_a, for s = q_a + q_b."""
+        return (self.prm.m[None] * self.lists.factor[a, j] * s) * self.lists.separation(xa, b)
+
+    @ti.func
+    def _rate_term(self, a, j, b, xa, w):
+        """m F_ab w . r_ab = m w . grad W_ab: partner j (= b) of a's share of sum_b m (f_a - f_b) .
+        grad W_ab, for w = f_a - f_b."""
+        return self.prm.m[None] * self.lists.factor[a, j] * w.dot(self.lists.separation(xa, b))
+
+    @ti.func
     def _u(self, a, q: ti.template()):
         """u_a = sum_b m (q_a + q_b) grad W_ab over the listed partners (inactive ones hold q = 0)."""
-        ps, lists = self.ps, self.lists
-        m, xa, qa = self.prm.m[None], ps.state.x[a], q[a]
+        xa, qa = self.ps.state.x[a], q[a]
         u = ti.Vector([0.0, 0.0])
-        for j in range(lists.count[a]):
-            b = lists.partner[a, j]
-            u += (m * lists.factor[a, j] * (qa + q[b])) * lists.separation(xa, b)
+        for j in range(self.lists.count[a]):
+            b = self.lists.partner[a, j]
+            u += self._push_term(a, j, b, xa, qa + q[b])
         return u
 
     @ti.func
     def _rate(self, a, f: ti.template()):
         """sum_b m (f_a - f_b) . grad W_ab over the listed partners: D rho_a / Dt for f = v (a
         wall at the tank's velocity), or (A q)_a for f = u (0 at walls)."""
-        ps, lists = self.ps, self.lists
-        m, xa, fa = self.prm.m[None], ps.state.x[a], f[a]
+        xa, fa = self.ps.state.x[a], f[a]
         total = 0.0
-        for j in range(lists.count[a]):
-            b = lists.partner[a, j]
-            total += m * lists.factor[a, j] * (fa - f[b]).dot(lists.separation(xa, b))
+        for j in range(self.lists.count[a]):
+            b = self.lists.partner[a, j]
+            total += self._rate_term(a, j, b, xa, fa - f[b])
         return total
+
+    @ti.func
+    def _rate_and_u(self, a, f: ti.template(), q: ti.template()):
+        """`_rate(a, f)` and `_u(a, q)` in one loop over the partners."""
+        xa, fa, qa = self.ps.state.x[a], f[a], q[a]
+        total, u = 0.0, ti.Vector([0.0, 0.0])
+        for j in range(self.lists.count[a]):
+            b = self.lists.partner[a, j]
+            total += self._rate_term(a, j, b, xa, fa - f[b])
+            u += self._push_term(a, j, b, xa, qa + q[b])
+        return total, u
 
     @ti.func
     def _diagonal(self, a):
@@ -120,8 +145,10 @@ class PressureSolve:
 
     # -- one solve --------------------------------------------------------------
     @ti.func
-    def _select(self, dt, q: ti.template(), divergence: ti.template()):
-        """The active set and the right-hand side b; q = 0 off the set (the rest is the warm start)."""
+    def _select(self, dt, q: ti.template(), divergence: ti.template(), scale):
+        """The active set, the right-hand side b and u = u(q) of the last step's q, in one pass
+        over the lists; then q = 0 off the set (the rest is the warm start), u following by
+        `_drop`, and the residual r = b - A q (`_rescore`).  Returns the mean error."""
         ps, lists = self.ps, self.lists
         rho0 = self.prm.rho0[None]
         self.n_active[None] = 0
@@ -129,39 +156,84 @@ class PressureSolve:
         for a in range(ps.n):
             on = 0
             b = 0.0
+            u = ti.Vector([0.0, 0.0])
             if ps.state.kind[a] != EXCLUDED and lists.alpha[a] > 0.0:
-                rate = self._rate(a, ps.state.v)
+                rate = 0.0
+                if ps.state.kind[a] == FLUID:
+                    rate, u = self._rate_and_u(a, ps.state.v, q)
+                else:
+                    rate = self._rate(a, ps.state.v)
                 if ti.static(divergence):
                     b = rate / dt
                 else:
                     b = (ps.state.rho[a] + dt * rate - rho0) / (dt * dt)
                 if ps.state.rho[a] >= SURFACE_DENSITY * rho0 or (not divergence and b > 0.0):
                     on = 1
+            elif ps.state.kind[a] == FLUID:
+                u = self._u(a, q)
             self.active[a] = on
             self.rhs[a] = b
-            if not on:
-                q[a] = 0.0
+            self.u[a] = u
             if on and ps.state.kind[a] == FLUID:
                 self.n_active[None] += 1
-
-    @ti.func
-    def _restart(self, q: ti.template(), scale):
-        """u = u(q), the residual r = b - A q and z = M^-1 r; the next iteration starts along
-        d = z (beta = 0).  Returns the mean error (`_error`)."""
-        ps = self.ps
         ti.loop_config(serialize=self.serial)
         for a in range(ps.n):
-            u = ti.Vector([0.0, 0.0])
-            if ps.state.kind[a] == FLUID:
-                u = self._u(a, q)
-            self.u[a] = u
+            if not self.active[a] and q[a] != 0.0:
+                self._drop(a, q, False)
+        return self._rescore(q, scale, True)
+
+    @ti.func
+    def _drop(self, a, q: ti.template(), residual: ti.template()):
+        """q_a = 0 (a leaves the set): u_a and u of a's fluid partners follow (u is linear in q:
+        du_a = dq sum_b m grad W_ab, du_b = -dq m grad W_ab), and with `residual` so does r of
+        the active rows they reach (`_follow`): two rings of partners, not a pass over every list."""
+        ps, lists = self.ps, self.lists
+        dq = -q[a]
+        q[a] = 0.0
+        xa = ps.state.x[a]
+        own = ti.Vector([0.0, 0.0])
+        for j in range(lists.count[a]):
+            b = lists.partner[a, j]
+            g = self._push_term(a, j, b, xa, dq)
+            own += g
+            if ps.state.kind[b] == FLUID:
+                self._follow(b, -g, residual)
+        if ps.state.kind[a] == FLUID:
+            self._follow(a, own, residual)
+
+    @ti.func
+    def _follow(self, e, du, residual: ti.template()):
+        """u_e += du, and with `residual` r -= the change of A q this makes on the active rows
+        that see u_e (row e and its partners d: sum_d m F_ed du . r_ed, and m F_ed du . r_ed)."""
+        ps, lists = self.ps, self.lists
+        self.u[e] += du
+        if ti.static(residual):
+            xe = ps.state.x[e]
+            total = 0.0
+            for j in range(lists.count[e]):
+                d = lists.partner[e, j]
+                change = self._rate_term(e, j, d, xe, du)
+                total += change
+                if self.active[d]:
+                    self.r[d] -= change
+            if self.active[e]:
+                self.r[e] -= total
+
+    @ti.func
+    def _rescore(self, q: ti.template(), scale, fresh: ti.template()):
+        """z = M^-1 r, r . z and the errors of the active set, r = 0 off it, with r = b - A q
+        computed from u (`fresh`) or as `_drop` left it; the next iteration starts along d = z
+        (beta = 0).  Returns the mean error (`_error`)."""
+        ps = self.ps
         rz, total = 0.0, 0.0
         self.worst[None] = 0.0
         ti.loop_config(serialize=self.serial)
         for a in range(ps.n):
             r, z = 0.0, 0.0
             if self.active[a]:
-                r = self.rhs[a] - self._apply(a, self.u, q)
+                r = self.r[a]
+                if ti.static(fresh):
+                    r = self.rhs[a] - self._apply(a, self.u, q)
                 z = r * self._inverse_diagonal(a)
                 rz += r * z
                 total += self._error(a, r, scale)
@@ -171,15 +243,15 @@ class PressureSolve:
 
     @ti.func
     def _release(self, q: ti.template()):
-        """Take the particles whose q came out negative (tension) off the set, at q = 0; returns
-        how many (a solve then restarts from there, `_restart`)."""
+        """Take the particles whose q came out negative (tension) off the set, at q = 0, u and r
+        following (`_drop`); returns how many (a solve then goes on from `_rescore`)."""
         ps = self.ps
         released = 0
         ti.loop_config(serialize=self.serial)
         for a in range(ps.n):
             if self.active[a] and q[a] < 0.0:
                 self.active[a] = 0
-                q[a] = 0.0
+                self._drop(a, q, True)
                 released += 1
                 if ps.state.kind[a] == FLUID:
                     self.n_active[None] -= 1
@@ -246,9 +318,8 @@ class PressureSolve:
 
     @ti.kernel
     def begin(self, dt: float, q: ti.template(), divergence: ti.template(), scale: float) -> float:
-        """Set up a solve from the last step's `q`; returns the mean error (`_restart`)."""
-        self._select(dt, q, divergence)
-        return self._restart(q, scale)
+        """Set up a solve from the last step's `q`; returns the mean error (`_select`)."""
+        return self._select(dt, q, divergence, scale)
 
     @ti.kernel
     def iterate(self, q: ti.template(), scale: float) -> float:
@@ -261,9 +332,9 @@ class PressureSolve:
         return self._release(q)
 
     @ti.kernel
-    def restart(self, q: ti.template(), scale: float) -> float:
-        """`_restart` as a launch of its own (its loops parallel); returns the mean error."""
-        return self._restart(q, scale)
+    def rescore(self, q: ti.template(), scale: float) -> float:
+        """`_rescore` of the residual `_release` left, as a launch of its own; the mean error."""
+        return self._rescore(q, scale, False)
 
     @ti.kernel
     def solve(self, dt: float, q: ti.template(), divergence: ti.template(), scale: float, tolerance: float,
@@ -277,8 +348,7 @@ class PressureSolve:
         the mean error is within `tolerance` and the largest within `worst`, then release the
         particles in tension and go on, `passes` times at most; `cap` iterations in all at
         most.  Returns the iterations."""
-        self._select(dt, q, divergence)
-        error = self._restart(q, scale)
+        error = self._select(dt, q, divergence, scale)
         done, left = 0, passes
         while left > 0:
             while (error > tolerance or self.worst[None] > worst) and done < cap:
@@ -287,7 +357,7 @@ class PressureSolve:
             left -= 1
             if left > 0:
                 if self._release(q) > 0:
-                    error = self._restart(q, scale)
+                    error = self._rescore(q, scale, False)
                 else:
                     left = 0
         return done

@@ -224,7 +224,7 @@ class DfsphSolver(SolverBase):
                     done += 1
                 if not left or not solve.release(q):
                     break
-                error = solve.restart(q, scale)
+                error = solve.rescore(q, scale)
         solve.finish(dt)
         counts = self.iterations[name]
         counts[0], counts[1], counts[2] = counts[0] + 1, counts[1] + done, max(counts[2], done)
@@ -346,7 +346,7 @@ class DfsphSolver(SolverBase):
         return ([(self.passes, "neighbours", "neighbour_search")]
                 + [(self.passes, name, "forces") for name in ("stress", "non_pressure", "accelerate")]
                 + [(self.solver, name, "pressure_solve") for name in
-                   ("begin", "iterate", "release", "restart", "solve", "finish")]
+                   ("begin", "iterate", "release", "rescore", "solve", "finish")]
                 + [(self, "flow_time_step", "time_step")])
 
     def summary_figures(self) -> dict:
