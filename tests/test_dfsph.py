@@ -131,17 +131,27 @@ def _system(solver):
     return U, D, fluid, st
 
 
+def _shaken_before_a_density_solve(small_settings):
+    """A DFSPH solver after 20 steps of the shaken small tank, its list fresh and v* = v + dt a
+    taken: the solver, dt and the transcription of its system (`_system`)."""
+    solver = new_solver(small_settings(**DFSPH, **SHAKEN))
+    for _ in range(20):
+        assert solver.step(), solver.reason
+    solver._refresh()
+    system = _system(solver)
+    solver.passes.non_pressure(solver.models)
+    dt = solver.flow_time_step()
+    solver.passes.accelerate(dt)
+    return (solver, dt, *system)
+
+
 def test_the_density_solve_meets_its_constraint_in_a_numpy_transcription(small_settings):
     """After 20 shaken steps: the system is symmetric positive semi-definite with the DFSPH
     factor as its diagonal, and one density solve leaves every active particle's predicted
     density rho + dt D rho/Dt (v) within the tolerance, computed here from the list alone, by a
     push that is the symmetric pressure gradient of the solved q."""
-    solver = new_solver(small_settings(**DFSPH, **SHAKEN))
-    for _ in range(20):
-        assert solver.step(), solver.reason
+    solver, dt, U, D, fluid, st = _shaken_before_a_density_solve(small_settings)
     p, ps, solve = solver.passes, solver.particles, solver.solver
-    solver._refresh()
-    U, D, fluid, st = _system(solver)
     A = D @ U
     assert np.abs(A - A.T).max() <= 1e-9 * np.abs(A).max()
     assert np.linalg.eigvalsh(A).min() >= -1e-9 * np.abs(A).max()
@@ -149,9 +159,6 @@ def test_the_density_solve_meets_its_constraint_in_a_numpy_transcription(small_s
     on = alpha > 0.0
     assert np.allclose(np.diag(A)[on & fluid], (st["rho"] / np.where(on, alpha, 1.0))[on & fluid], rtol=1e-9)
 
-    p.non_pressure(solver.models)
-    dt = solver.flow_time_step()
-    p.accelerate(dt)
     tolerance = solver.settings["dfsph.density_tolerance"]
     v_star = ps.state.v.to_numpy()
     assert solver._solve("density", dt, ps.state.q, False, tolerance)
@@ -172,17 +179,10 @@ def test_taking_particles_off_the_set_keeps_u_and_the_residual_those_of_q(small_
     (walls regularised) of the transcription, to round-off, and r = 0 off the set."""
     from tisph.dfsph.solve import WALL_REGULARISATION
 
-    solver = new_solver(small_settings(**DFSPH, **SHAKEN))
-    for _ in range(20):
-        assert solver.step(), solver.reason
-    p, ps, solve = solver.passes, solver.particles, solver.solver
-    solver._refresh()
-    U, D, fluid, st = _system(solver)
+    solver, dt, U, D, fluid, st = _shaken_before_a_density_solve(small_settings)
+    ps, solve = solver.particles, solver.solver
     A = D @ U
     A[~fluid] += WALL_REGULARISATION * np.diag(np.diag(A))[~fluid]
-    p.non_pressure(solver.models)
-    dt = solver.flow_time_step()
-    p.accelerate(dt)
     q = ps.state.q
     b = (st["rho"] + dt * (D @ ps.state.v.to_numpy().reshape(-1)) - 1000.0) / dt ** 2
 
