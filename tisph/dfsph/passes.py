@@ -8,7 +8,7 @@ partners move with it), and sums the density and the diagonal of the pressure sy
     alpha_a = rho_a / (|sum_b m grad W_ab|^2 + sum_{b fluid} |m grad W_ab|^2)
 
 (a wall particle: the second term alone; 0 behind the layer that faces the fluid,
-WALL_SHARE).  The other passes visit only that list: the turbulence stress, the non-pressure
+WALL_SHARE), meeting each pair once, from its lower index.  The other passes visit only that list: the turbulence stress, the non-pressure
 accelerations, v* = v + dt a, and the pressure p = rho^2 (q + q_v) of the last solves
 (`solve.PressureSolve` holds the solves).  Walls and the baffle are boundary particles on the
 fluid's lattice, at least 2h thick, each of the fluid particle's mass (the lattice mass,
@@ -48,6 +48,8 @@ class PressurePasses:
         self.factor = ti.field(FACTOR_TYPE, (n, MAX_NEIGHBOURS))  # F_ab of each listed partner
         self.count = ti.field(ti.i32, n)
         self.alpha = ti.field(real, n)
+        self.grad_sum = ti.Vector.field(2, real, n)  # sum_b m grad W_ab, while the list is built
+        self.share = ti.field(real, n)  # the fluid partners' part of rho_a, while the list is built
         self.v_max = ti.field(real, ())
         self.acc_max = ti.field(real, ())
         self.tau = None  # T = tau / rho, allocated with a turbulence model
@@ -58,7 +60,8 @@ class PressurePasses:
             self.tau = turbulence.stress_field(self.real, self.ps.n)
 
     def fields(self):
-        return [f for f in (self.partner, self.factor, self.count, self.alpha, self.tau) if f is not None]
+        return [f for f in (self.partner, self.factor, self.count, self.alpha, self.grad_sum, self.share, self.tau)
+                if f is not None]
 
     @ti.func
     def separation(self, xa, b):
@@ -76,61 +79,84 @@ class PressurePasses:
     @ti.func
     def _neighbours(self, models: ti.template()):
         """List the partners, sum rho and alpha; returns how many particles had more partners
-        than the list holds."""
+        than the list holds.  Each pair is met once, from its lower index, and written to both
+        sides (F_ba = F_ab, grad W_ba = -grad W_ab): half the distances and kernels of a scan
+        from both ends.  On one thread the lists come out in the order of the partners' index
+        and the sums in the order a scan from both ends adds them, to the bit."""
         ps, grid = self.ps, self.grid
         consts = pair_constants(self.prm, models)
         h, m, inv_h, a_h2, support2 = consts[C.H], consts[C.M], consts[C.INV_H], consts[C.A_H2], consts[C.SUPPORT2]
         rho0 = consts[C.RHO0]
         w0 = kernels.w(models.kernel, 0.0, h)
         tiny = 1e-6 * (m * a_h2 * h) ** 2  # (m |grad W| at q ~ 1)^2 ~ (m a_D / h^3)^2, times 1e-6: no partner
-        overflow = 0
         ti.loop_config(serialize=self.serial)
         for a in range(ps.n):
-            ca, n_a = ps.cell[a], 0
             ps.drho[a] = 0.0
-            kind_a = ps.state.kind[a]
+            self.count[a] = 0
+            if ps.state.kind[a] != EXCLUDED and ps.cell[a] != grid.out:
+                ps.state.rho[a] = m * w0
+                self.grad_sum[a] = ti.Vector([0.0, 0.0])
+                self.alpha[a] = 0.0  # sum_{b fluid} |m grad W_ab|^2 until the last loop
+                self.share[a] = 0.0
+        ti.loop_config(serialize=self.serial)
+        for a in range(ps.n):
+            ca, kind_a = ps.cell[a], ps.state.kind[a]
             if kind_a != EXCLUDED and ca != grid.out:  # walls too: they take part in the solves
-                xa = ps.state.x[a]
-                rho, grad_sum, sq, share = m * w0, ti.Vector([0.0, 0.0]), 0.0, 0.0
+                xa, fluid_a = ps.state.x[a], kind_a == FLUID
                 ix, iz = ca % grid.ncx, ca // grid.ncx
                 for dz, k in ti.static(ti.ndrange((-1, 2), grid.segments)):
                     b0, b1, shift = grid.row_segment(ix, iz + dz, k)
-                    for b in range(b0, b1):
+                    for b in range(ti.max(b0, a + 1), b1):
                         r = grid.separation(xa, ps.state.x[b], shift)
                         r2 = r.dot(r)
-                        if r2 < support2 and b != a:
+                        if r2 < support2:
                             dist = ti.sqrt(r2)
                             f = ti.cast(kernels.grad_factor_q(models.kernel, dist * inv_h, a_h2), FACTOR_TYPE)
                             w = m * kernels.w(models.kernel, dist, h)
-                            rho += w
                             g = m * f * r
-                            grad_sum += g
                             fluid_b = ps.state.kind[b] == FLUID
+                            ps.state.rho[a] += w
+                            ps.state.rho[b] += w
+                            self.grad_sum[a] += g
+                            self.grad_sum[b] -= g
                             if fluid_b:
-                                sq += g.dot(g)
-                                share += w
-                            if fluid_b or kind_a == FLUID:  # a wall's wall partners move with it: unlisted
-                                if n_a < self.max_neighbours:
-                                    self.partner[a, n_a] = b
-                                    self.factor[a, n_a] = f
-                                n_a += 1
-                if n_a > self.max_neighbours:
+                                self.alpha[a] += g.dot(g)
+                                self.share[a] += w
+                            if fluid_a:
+                                self.alpha[b] += g.dot(g)
+                                self.share[b] += w
+                            if fluid_a or fluid_b:  # a wall's wall partners move with it: unlisted
+                                self._list(a, b, f)
+                                self._list(b, a, f)
+        overflow = 0
+        ti.loop_config(serialize=self.serial)
+        for a in range(ps.n):
+            kind_a = ps.state.kind[a]
+            if kind_a != EXCLUDED and ps.cell[a] != grid.out:
+                if self.count[a] > self.max_neighbours:
                     overflow += 1
-                    n_a = self.max_neighbours
-                denominator = sq  # a wall does not move: only its partners answer its pressure
+                    self.count[a] = self.max_neighbours
+                rho, grad_sum = ps.state.rho[a], self.grad_sum[a]
+                denominator = self.alpha[a]  # a wall does not move: only its partners answer its pressure
                 if kind_a == FLUID:
                     denominator += grad_sum.dot(grad_sum)
-                elif share < WALL_SHARE * rho0:
+                elif self.share[a] < WALL_SHARE * rho0:
                     denominator = 0.0  # a wall particle behind the first layer: not solved (q = 0)
                 self.alpha[a] = rho / denominator if denominator > tiny else 0.0
-                ps.state.rho[a] = rho
                 ps.inv_rho[a] = 1.0 / rho
             else:
                 ps.inv_rho[a] = 1.0 / rho0
                 ps.p[a] = 0.0
                 self.alpha[a] = 0.0
-            self.count[a] = n_a
         return overflow
+
+    @ti.func
+    def _list(self, a, b, f):
+        """b as a's next partner, of gradient factor f (counted past the list's end, not kept)."""
+        j = ti.atomic_add(self.count[a], 1)
+        if j < self.max_neighbours:
+            self.partner[a, j] = b
+            self.factor[a, j] = f
 
     @ti.kernel
     def stress(self, models: ti.template()):
