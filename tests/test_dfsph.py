@@ -177,7 +177,7 @@ def test_taking_particles_off_the_set_keeps_u_and_the_residual_those_of_q(small_
     by a pass over every list (`solve._drop`): after the set-up (q = 0 off the set), a few
     iterations and a release that takes particles in tension off, u is U q and r is b - A q
     (walls regularised) of the transcription, to round-off, and r = 0 off the set."""
-    from tisph.dfsph.solve import WALL_REGULARISATION
+    from tisph.dfsph.operator import WALL_REGULARISATION
 
     solver, dt, U, D, fluid, st = _shaken_before_a_density_solve(small_settings)
     ps, solve = solver.particles, solver.solver

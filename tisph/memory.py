@@ -4,8 +4,8 @@ from __future__ import annotations
 import os
 
 # f64 fields, sort buffer included (summary.json reports the real figure): WCSPH, and DFSPH with
-# its neighbour list (722-726 B measured at dp = 0.008 and 0.02, `Solver.bytes_per_particle`)
-BYTES_PER_PARTICLE = {"wcsph": 260, "dfsph": 735}
+# its neighbour list (734-738 B measured at dp = 0.008 and 0.02, `Solver.bytes_per_particle`)
+BYTES_PER_PARTICLE = {"wcsph": 260, "dfsph": 750}
 
 
 def estimated_particles(s) -> int:

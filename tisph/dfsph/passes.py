@@ -50,6 +50,7 @@ class PressurePasses:
         self.alpha = ti.field(real, n)
         self.grad_sum = ti.Vector.field(2, real, n)  # sum_b m grad W_ab, while the list is built
         self.share = ti.field(real, n)  # the fluid partners' part of rho_a, while the list is built
+        self.lower = ti.field(ti.i32, n)  # on one thread: a's partners of a lower index (the list's head)
         self.v_max = ti.field(real, ())
         self.acc_max = ti.field(real, ())
         self.tau = None  # T = tau / rho, allocated with a turbulence model
@@ -60,8 +61,8 @@ class PressurePasses:
             self.tau = turbulence.stress_field(self.real, self.ps.n)
 
     def fields(self):
-        return [f for f in (self.partner, self.factor, self.count, self.alpha, self.grad_sum, self.share, self.tau)
-                if f is not None]
+        return [f for f in (self.partner, self.factor, self.count, self.alpha, self.grad_sum, self.share, self.lower,
+                            self.tau) if f is not None]
 
     @ti.func
     def separation(self, xa, b):
@@ -93,6 +94,7 @@ class PressurePasses:
         for a in range(ps.n):
             ps.drho[a] = 0.0
             self.count[a] = 0
+            self.lower[a] = 0
             if ps.state.kind[a] != EXCLUDED and ps.cell[a] != grid.out:
                 ps.state.rho[a] = m * w0
                 self.grad_sum[a] = ti.Vector([0.0, 0.0])
@@ -103,6 +105,8 @@ class PressurePasses:
             ca, kind_a = ps.cell[a], ps.state.kind[a]
             if kind_a != EXCLUDED and ca != grid.out:  # walls too: they take part in the solves
                 xa, fluid_a = ps.state.x[a], kind_a == FLUID
+                if ti.static(self.serial):
+                    self.lower[a] = self.count[a]  # the lower partners' scans came first
                 ix, iz = ca % grid.ncx, ca // grid.ncx
                 for dz, k in ti.static(ti.ndrange((-1, 2), grid.segments)):
                     b0, b1, shift = grid.row_segment(ix, iz + dz, k)
@@ -136,6 +140,7 @@ class PressurePasses:
                 if self.count[a] > self.max_neighbours:
                     overflow += 1
                     self.count[a] = self.max_neighbours
+                    self.lower[a] = ti.min(self.lower[a], self.max_neighbours)
                 rho, grad_sum = ps.state.rho[a], self.grad_sum[a]
                 denominator = self.alpha[a]  # a wall does not move: only its partners answer its pressure
                 if kind_a == FLUID:

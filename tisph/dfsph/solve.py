@@ -5,18 +5,8 @@ diagonal is the DFSPH factor; here the same linear system is solved by conjugate
 with that diagonal as the preconditioner (Jacobi-preconditioned CG: Saad 2003, alg. 9.1),
 which carries a pressure down a column of N layers in O(N) iterations, not O(N^2).
 
-The unknown is q_a = p_a / rho_a^2 of each active particle (fluid and wall).  A pressure
-field q pushes the fluid by
-
-    v_a -= dt u_a,   u_a = sum_b m (q_a + q_b) grad W_ab         (fluid a; walls do not move)
-
-(the symmetric SPH pressure gradient), which changes D rho_a / Dt by -dt (A q)_a with
-
-    (A q)_a = sum_b m (u_a - u_b) . grad W_ab                    (u_b = 0 for a wall b).
-
-A is symmetric and positive semi-definite (sum_a p_a (A q)_a = sum_fluid u_a(p) . u_a(q), by
-grad W_ab = -grad W_ba), and its diagonal is the denominator of the DFSPH factor,
-|sum_b m grad W_ab|^2 + sum_{b fluid} |m grad W_ab|^2 = rho_a / alpha_a.  The solves ask
+The unknown is q_a = p_a / rho_a^2 of each active particle (fluid and wall); u(q), the push,
+and A q, the change of D rho / Dt it makes, are `operator.py`'s.  The solves ask
 
     density:     rho_a + dt D rho_a/Dt (v*) - dt^2 (A q)_a = rho0    b_a = (rho*_a - rho0) / dt^2
     divergence:  D rho_a / Dt (v) - dt (A q)_a = 0                    b_a = (D rho_a / Dt) / dt
@@ -25,8 +15,8 @@ on the active set: particles with a listed partner and a summed density of at le
 SURFACE_DENSITY rho0, or predicted to be compressed (the density solve).  The rest, the
 free surface, keep q = 0 (Dirichlet p = 0).  Walls and the baffle are boundary particles with
 a q of their own, solved with the fluid (Band et al. 2018's pressure boundaries), in the
-layer that faces the fluid (`passes.WALL_SHARE`) and with WALL_REGULARISATION; their
-velocity is the tank's, so a moving wall pushes the fluid through D rho / Dt.  A solve starts
+layer that faces the fluid (`passes.WALL_SHARE`), their rows regularised (`operator.py`);
+their velocity is the tank's, so a moving wall pushes the fluid through D rho / Dt.  A solve starts
 from the last step's q (the warm start) and stops when the mean error left, over the active
 fluid, is within its tolerance (density: |rho - rho0| / rho0; divergence: |D rho/Dt| / rho0
 in 1/s) and the largest within `worst`.  The density solve then takes the particles whose q
@@ -44,16 +34,13 @@ import taichi as ti
 
 from ..particles import EXCLUDED
 from ..scene import FLUID
+from .operator import PressureOperator
 
-# A wall particle's row of A gets this fraction of its diagonal added: where several wall
-# particles meet the same few fluid particles (a splash at a wall, a corner) their pressures
-# are not all determined by the fluid, and the regularisation picks the smallest.
-WALL_REGULARISATION = 0.1
 SURFACE_DENSITY = 0.99  # below this fraction of rho0 (and not compressed) a particle is free surface
 
 
 @ti.data_oriented
-class PressureSolve:
+class PressureSolve(PressureOperator):
     """The conjugate-gradient work fields and the passes of one solve; `lists` holds the
     partners, their gradient factors, the DFSPH factor and the solve's scalars."""
 
@@ -69,6 +56,11 @@ class PressureSolve:
         self.u = ti.Vector.field(2, real, n)  # u(q) of the current q
         self.ud = ti.Vector.field(2, real, n)  # u(d)
         self.uz = ti.Vector.field(2, real, n)  # u(z)
+        # On one thread an iteration meets each listed pair once and writes both sides (u_b's
+        # term is -u_a's, A's the same in both rows): 1.05-1.14x a step at dp 0.008-0.012, 1.0x
+        # at 0.02 (docs/dfsph.md).  Threads and GPUs gather each row instead, without atomics.
+        self.scatter = serial
+        self.az = ti.field(real, n)  # A z before the walls' regularisation (`scatter`)
         self.rz = ti.field(real, ())  # r . z
         self.beta = ti.field(real, ())  # d = z + beta d at the next iteration (0 after a restart)
         self.error = ti.field(real, ())  # mean error of the active fluid over rho0
@@ -76,73 +68,9 @@ class PressureSolve:
         self.n_active = ti.field(ti.i32, ())  # active fluid particles
 
     def fields(self):
-        return [self.rhs, self.r, self.z, self.d, self.ad, self.active, self.u, self.ud, self.uz]
+        return [self.rhs, self.r, self.z, self.d, self.ad, self.az, self.active, self.u, self.ud, self.uz]
 
     # -- the operator ----------------------------------------------------------
-    @ti.func
-    def _push_term(self, a, j, b, xa, s):
-        """m F_ab s r_ab = s m grad W_ab: partner j (= b) of a's share of u_a, for s = q_a + q_b."""
-        return (self.prm.m[None] * self.lists.factor[a, j] * s) * self.lists.separation(xa, b)
-
-    @ti.func
-    def _rate_term(self, a, j, b, xa, w):
-        """m F_ab w . r_ab = m w . grad W_ab: partner j (= b) of a's share of sum_b m (f_a - f_b) .
-        grad W_ab, for w = f_a - f_b."""
-        return self.prm.m[None] * self.lists.factor[a, j] * w.dot(self.lists.separation(xa, b))
-
-    @ti.func
-    def _u(self, a, q: ti.template()):
-        """u_a = sum_b m (q_a + q_b) grad W_ab over the listed partners (inactive ones hold q = 0)."""
-        xa, qa = self.ps.state.x[a], q[a]
-        u = ti.Vector([0.0, 0.0])
-        for j in range(self.lists.count[a]):
-            b = self.lists.partner[a, j]
-            u += self._push_term(a, j, b, xa, qa + q[b])
-        return u
-
-    @ti.func
-    def _rate(self, a, f: ti.template()):
-        """sum_b m (f_a - f_b) . grad W_ab over the listed partners: D rho_a / Dt for f = v (a
-        wall at the tank's velocity), or (A q)_a for f = u (0 at walls)."""
-        xa, fa = self.ps.state.x[a], f[a]
-        total = 0.0
-        for j in range(self.lists.count[a]):
-            b = self.lists.partner[a, j]
-            total += self._rate_term(a, j, b, xa, fa - f[b])
-        return total
-
-    @ti.func
-    def _rate_and_u(self, a, f: ti.template(), q: ti.template()):
-        """`_rate(a, f)` and `_u(a, q)` in one loop over the partners."""
-        xa, fa, qa = self.ps.state.x[a], f[a], q[a]
-        total, u = 0.0, ti.Vector([0.0, 0.0])
-        for j in range(self.lists.count[a]):
-            b = self.lists.partner[a, j]
-            total += self._rate_term(a, j, b, xa, fa - f[b])
-            u += self._push_term(a, j, b, xa, qa + q[b])
-        return total, u
-
-    @ti.func
-    def _diagonal(self, a):
-        """A_aa = rho_a / alpha_a (see the module)."""
-        return self.ps.state.rho[a] / self.lists.alpha[a]
-
-    @ti.func
-    def _inverse_diagonal(self, a):
-        """The Jacobi preconditioner: 1 / A_aa, with a wall's regularisation on A_aa."""
-        d = self._diagonal(a)
-        if self.ps.state.kind[a] != FLUID:
-            d *= 1.0 + WALL_REGULARISATION
-        return 1.0 / d
-
-    @ti.func
-    def _apply(self, a, u: ti.template(), x: ti.template()):
-        """(A x)_a of an active particle from u = u(x), with a wall's regularisation."""
-        ax = self._rate(a, u)
-        if self.ps.state.kind[a] != FLUID:
-            ax += WALL_REGULARISATION * self._diagonal(a) * x[a]
-        return ax
-
     # -- one solve --------------------------------------------------------------
     @ti.func
     def _select(self, dt, q: ti.template(), divergence: ti.template(), scale):
@@ -279,25 +207,61 @@ class PressureSolve:
         """One conjugate-gradient iteration, d = z + beta d, then q += alpha d, r -= alpha A d,
         in three passes: A d = A z + beta A d_old and u(d) = u(z) + beta u(d_old) (u is linear),
         so the new direction needs no pass of its own.  Returns the mean error (`_error`)."""
-        ps = self.ps
+        ps, lists = self.ps, self.lists
         beta = self.beta[None]
-        ti.loop_config(serialize=self.serial)
-        for a in range(ps.n):
-            uz = ti.Vector([0.0, 0.0])
-            if ps.state.kind[a] == FLUID:
-                uz = self._u(a, self.z)
-            self.uz[a] = uz
-            self.ud[a] = uz + beta * self.ud[a]
-            if self.active[a]:
-                self.d[a] = self.z[a] + beta * self.d[a]
         dad = 0.0
-        ti.loop_config(serialize=self.serial)
-        for a in range(ps.n):
-            ad = 0.0
-            if self.active[a]:
-                ad = self._apply(a, self.uz, self.z) + beta * self.ad[a]
-                dad += self.d[a] * ad
-            self.ad[a] = ad
+        if ti.static(self.scatter):  # each listed pair once, from its lower index (`lists.lower`)
+            ti.loop_config(serialize=True)
+            for a in range(ps.n):
+                self.uz[a] = ti.Vector([0.0, 0.0])
+                self.az[a] = 0.0
+            ti.loop_config(serialize=True)
+            for a in range(ps.n):
+                xa, za, fluid_a = ps.state.x[a], self.z[a], ps.state.kind[a] == FLUID
+                for j in range(lists.lower[a], lists.count[a]):
+                    b = lists.partner[a, j]
+                    t = self._push_term(a, j, b, xa, za + self.z[b])  # u_b's term is -t
+                    if fluid_a:
+                        self.uz[a] += t
+                    if ps.state.kind[b] == FLUID:
+                        self.uz[b] -= t
+            ti.loop_config(serialize=True)
+            for a in range(ps.n):
+                self.ud[a] = self.uz[a] + beta * self.ud[a]
+                if self.active[a]:
+                    self.d[a] = self.z[a] + beta * self.d[a]
+            ti.loop_config(serialize=True)
+            for a in range(ps.n):
+                xa, ua = ps.state.x[a], self.uz[a]
+                for j in range(lists.lower[a], lists.count[a]):
+                    b = lists.partner[a, j]
+                    c = self._rate_term(a, j, b, xa, ua - self.uz[b])  # the same in row b
+                    self.az[a] += c
+                    self.az[b] += c
+            ti.loop_config(serialize=True)
+            for a in range(ps.n):
+                ad = 0.0
+                if self.active[a]:
+                    ad = self._regularised(a, self.az[a], self.z) + beta * self.ad[a]
+                    dad += self.d[a] * ad
+                self.ad[a] = ad
+        else:
+            ti.loop_config(serialize=self.serial)
+            for a in range(ps.n):
+                uz = ti.Vector([0.0, 0.0])
+                if ps.state.kind[a] == FLUID:
+                    uz = self._u(a, self.z)
+                self.uz[a] = uz
+                self.ud[a] = uz + beta * self.ud[a]
+                if self.active[a]:
+                    self.d[a] = self.z[a] + beta * self.d[a]
+            ti.loop_config(serialize=self.serial)
+            for a in range(ps.n):
+                ad = 0.0
+                if self.active[a]:
+                    ad = self._apply(a, self.uz, self.z) + beta * self.ad[a]
+                    dad += self.d[a] * ad
+                self.ad[a] = ad
         step = self.rz[None] / dad if dad > 0.0 else 0.0
         rz, total = 0.0, 0.0
         self.worst[None] = 0.0
