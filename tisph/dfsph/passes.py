@@ -80,10 +80,12 @@ class PressurePasses:
     @ti.func
     def _neighbours(self, models: ti.template()):
         """List the partners, sum rho and alpha; returns how many particles had more partners
-        than the list holds.  Each pair is met once, from its lower index, and written to both
-        sides (F_ba = F_ab, grad W_ba = -grad W_ab): half the distances and kernels of a scan
-        from both ends.  On one thread the lists come out in the order of the partners' index
-        and the sums in the order a scan from both ends adds them, to the bit."""
+        than the list holds.  On one thread each pair is met once, from its lower index, and
+        written to both sides (F_ba = F_ab, grad W_ba = -grad W_ab): half the distances and
+        kernels of a scan from both ends, and the lists come out in the order of the partners'
+        index and the sums in the order a scan from both ends adds them, to the bit.  Threads
+        and GPUs scan from both ends, each particle writing its own sums and list only (the
+        scatter ran off on Vulkan: a shaken tank's density solve failed within 25 steps)."""
         ps, grid = self.ps, self.grid
         consts = pair_constants(self.prm, models)
         h, m, inv_h, a_h2, support2 = consts[C.H], consts[C.M], consts[C.INV_H], consts[C.A_H2], consts[C.SUPPORT2]
@@ -110,28 +112,32 @@ class PressurePasses:
                 ix, iz = ca % grid.ncx, ca // grid.ncx
                 for dz, k in ti.static(ti.ndrange((-1, 2), grid.segments)):
                     b0, b1, shift = grid.row_segment(ix, iz + dz, k)
-                    for b in range(ti.max(b0, a + 1), b1):
+                    if ti.static(self.serial):
+                        b0 = ti.max(b0, a + 1)  # the lower partners met this pair already
+                    for b in range(b0, b1):
                         r = grid.separation(xa, ps.state.x[b], shift)
                         r2 = r.dot(r)
-                        if r2 < support2:
+                        if r2 < support2 and b != a:
                             dist = ti.sqrt(r2)
                             f = ti.cast(kernels.grad_factor_q(models.kernel, dist * inv_h, a_h2), FACTOR_TYPE)
                             w = m * kernels.w(models.kernel, dist, h)
                             g = m * f * r
                             fluid_b = ps.state.kind[b] == FLUID
                             ps.state.rho[a] += w
-                            ps.state.rho[b] += w
                             self.grad_sum[a] += g
-                            self.grad_sum[b] -= g
                             if fluid_b:
                                 self.alpha[a] += g.dot(g)
                                 self.share[a] += w
-                            if fluid_a:
-                                self.alpha[b] += g.dot(g)
-                                self.share[b] += w
                             if fluid_a or fluid_b:  # a wall's wall partners move with it: unlisted
                                 self._list(a, b, f)
-                                self._list(b, a, f)
+                            if ti.static(self.serial):  # b's side of the pair
+                                ps.state.rho[b] += w
+                                self.grad_sum[b] -= g
+                                if fluid_a:
+                                    self.alpha[b] += g.dot(g)
+                                    self.share[b] += w
+                                if fluid_a or fluid_b:
+                                    self._list(b, a, f)
         overflow = 0
         ti.loop_config(serialize=self.serial)
         for a in range(ps.n):
