@@ -8,8 +8,9 @@ partners move with it), and sums the density and the diagonal of the pressure sy
     alpha_a = rho_a / (|sum_b m grad W_ab|^2 + sum_{b fluid} |m grad W_ab|^2)
 
 (a wall particle: the second term alone; 0 behind the layer that faces the fluid,
-WALL_SHARE), meeting each pair once, from its lower index.  The other passes visit only that list: the turbulence stress, the non-pressure
-accelerations, v* = v + dt a, and the pressure p = rho^2 (q + q_v) of the last solves
+WALL_SHARE); on one thread it meets each pair once, from its lower index.  The other passes
+visit only that list: the turbulence stress, the non-pressure accelerations, v* = v + dt a,
+and the pressure p = rho^2 (q + q_v) of the last solves
 (`solve.PressureSolve` holds the solves).  Walls and the baffle are boundary particles on the
 fluid's lattice, at least 2h thick, each of the fluid particle's mass (the lattice mass,
 `solver.lattice_mass`, which makes a full lattice sum to rho0); a wall's velocity is the
