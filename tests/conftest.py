@@ -99,6 +99,21 @@ def small_settings():
     return make
 
 
+def recorded_calls(monkeypatch, owner, name: str, keep):
+    """`keep(out)` of every call of method `name` of class `owner`, in a list that grows as
+    the test runs (the launches of tests/test_stepper.py and tests/test_dfsph_launch.py)."""
+    seen = []
+    method = getattr(owner, name)
+
+    def recorded(self, *args, **kwargs):
+        out = method(self, *args, **kwargs)
+        seen.append(keep(out))
+        return out
+
+    monkeypatch.setattr(owner, name, recorded)
+    return seen
+
+
 def stepped(solver, n, advance):
     """n steps by step() or by advance() (fewer if the run fails); the solver (tests/test_stepper.py and
     tests/test_dfsph_launch.py compare the two ways)."""

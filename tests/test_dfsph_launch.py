@@ -29,16 +29,9 @@ def shaken(small_settings):
 @pytest.fixture
 def launches(monkeypatch):
     """(why, steps) of every launch."""
-    seen = []
-    run = launch.SerialSteps.run
+    from conftest import recorded_calls
 
-    def recorded(self, *args, **kwargs):
-        out = run(self, *args, **kwargs)
-        seen.append((out["why"], out["steps"]))
-        return out
-
-    monkeypatch.setattr(launch.SerialSteps, "run", recorded)
-    return seen
+    return recorded_calls(monkeypatch, launch.SerialSteps, "run", lambda out: (out["why"], out["steps"]))
 
 
 def record(solver):

@@ -27,16 +27,9 @@ def shaken(small_settings):
 @pytest.fixture
 def launches(monkeypatch):
     """The (reason, steps) of every launch of the stepper."""
-    seen = []
-    run = stepper.Stepper.run
+    from conftest import recorded_calls
 
-    def recorded(self, *args, **kwargs):
-        out = run(self, *args, **kwargs)
-        seen.append(out[:2])
-        return out
-
-    monkeypatch.setattr(stepper.Stepper, "run", recorded)
-    return seen
+    return recorded_calls(monkeypatch, stepper.Stepper, "run", lambda out: out[:2])
 
 
 def record(solver):

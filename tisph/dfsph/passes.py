@@ -51,7 +51,8 @@ class PressurePasses:
         self.alpha = ti.field(real, n)
         self.grad_sum = ti.Vector.field(2, real, n)  # sum_b m grad W_ab, while the list is built
         self.share = ti.field(real, n)  # the fluid partners' part of rho_a, while the list is built
-        self.lower = ti.field(ti.i32, n)  # on one thread: a's partners of a lower index (the list's head)
+        # on one thread, where each pair is met once: a's partners of a lower index (the list's head)
+        self.lower = ti.field(ti.i32, n) if serial else None
         self.v_max = ti.field(real, ())
         self.acc_max = ti.field(real, ())
         self.tau = None  # T = tau / rho, allocated with a turbulence model
@@ -97,7 +98,6 @@ class PressurePasses:
         for a in range(ps.n):
             ps.drho[a] = 0.0
             self.count[a] = 0
-            self.lower[a] = 0
             if ps.state.kind[a] != EXCLUDED and ps.cell[a] != grid.out:
                 ps.state.rho[a] = m * w0
                 self.grad_sum[a] = ti.Vector([0.0, 0.0])
@@ -147,7 +147,8 @@ class PressurePasses:
                 if self.count[a] > self.max_neighbours:
                     overflow += 1
                     self.count[a] = self.max_neighbours
-                    self.lower[a] = ti.min(self.lower[a], self.max_neighbours)
+                    if ti.static(self.serial):
+                        self.lower[a] = ti.min(self.lower[a], self.max_neighbours)
                 rho, grad_sum = ps.state.rho[a], self.grad_sum[a]
                 denominator = self.alpha[a]  # a wall does not move: only its partners answer its pressure
                 if kind_a == FLUID:

@@ -57,10 +57,10 @@ class PressureSolve(PressureOperator):
         self.ud = ti.Vector.field(2, real, n)  # u(d)
         self.uz = ti.Vector.field(2, real, n)  # u(z)
         # On one thread an iteration meets each listed pair once and writes both sides (u_b's
-        # term is -u_a's, A's the same in both rows): 1.05-1.14x a step at dp 0.008-0.012, 1.0x
-        # at 0.02 (docs/dfsph.md).  Threads and GPUs gather each row instead, without atomics.
+        # term is -u_a's, A's the same in both rows): 1.02-1.14x a step at dp 0.008, 1.12x at
+        # 0.012, 1.0x at 0.02 (docs/dfsph.md).  Threads and GPUs gather each row instead.
         self.scatter = serial
-        self.az = ti.field(real, n)  # A z before the walls' regularisation (`scatter`)
+        self.az = ti.field(real, n) if serial else None  # A z before the walls' regularisation
         self.rz = ti.field(real, ())  # r . z
         self.beta = ti.field(real, ())  # d = z + beta d at the next iteration (0 after a restart)
         self.error = ti.field(real, ())  # mean error of the active fluid over rho0
@@ -68,7 +68,8 @@ class PressureSolve(PressureOperator):
         self.n_active = ti.field(ti.i32, ())  # active fluid particles
 
     def fields(self):
-        return [self.rhs, self.r, self.z, self.d, self.ad, self.az, self.active, self.u, self.ud, self.uz]
+        return [f for f in (self.rhs, self.r, self.z, self.d, self.ad, self.az, self.active, self.u, self.ud, self.uz)
+                if f is not None]
 
     # -- the operator ----------------------------------------------------------
     # -- one solve --------------------------------------------------------------
@@ -203,6 +204,20 @@ class PressureSolve(PressureOperator):
         return self.error[None]
 
     @ti.func
+    def _turn(self, a, uz, beta):
+        """The new direction at particle a: d = z + beta d and u(d) = u(z) + beta u(d_old)."""
+        self.ud[a] = uz + beta * self.ud[a]
+        if self.active[a]:
+            self.d[a] = self.z[a] + beta * self.d[a]
+
+    @ti.func
+    def _image(self, a, az, beta):
+        """A d = A z + beta A d_old at active particle a, into `ad`; returns its share of d . A d."""
+        ad = az + beta * self.ad[a]
+        self.ad[a] = ad
+        return self.d[a] * ad
+
+    @ti.func
     def _iterate(self, q: ti.template(), scale):
         """One conjugate-gradient iteration, d = z + beta d, then q += alpha d, r -= alpha A d,
         in three passes: A d = A z + beta A d_old and u(d) = u(z) + beta u(d_old) (u is linear),
@@ -227,9 +242,7 @@ class PressureSolve(PressureOperator):
                         self.uz[b] -= t
             ti.loop_config(serialize=True)
             for a in range(ps.n):
-                self.ud[a] = self.uz[a] + beta * self.ud[a]
-                if self.active[a]:
-                    self.d[a] = self.z[a] + beta * self.d[a]
+                self._turn(a, self.uz[a], beta)
             ti.loop_config(serialize=True)
             for a in range(ps.n):
                 xa, ua = ps.state.x[a], self.uz[a]
@@ -240,11 +253,10 @@ class PressureSolve(PressureOperator):
                     self.az[b] += c
             ti.loop_config(serialize=True)
             for a in range(ps.n):
-                ad = 0.0
                 if self.active[a]:
-                    ad = self._regularised(a, self.az[a], self.z) + beta * self.ad[a]
-                    dad += self.d[a] * ad
-                self.ad[a] = ad
+                    dad += self._image(a, self._regularised(a, self.az[a], self.z), beta)
+                else:
+                    self.ad[a] = 0.0
         else:
             ti.loop_config(serialize=self.serial)
             for a in range(ps.n):
@@ -252,16 +264,13 @@ class PressureSolve(PressureOperator):
                 if ps.state.kind[a] == FLUID:
                     uz = self._u(a, self.z)
                 self.uz[a] = uz
-                self.ud[a] = uz + beta * self.ud[a]
-                if self.active[a]:
-                    self.d[a] = self.z[a] + beta * self.d[a]
+                self._turn(a, uz, beta)
             ti.loop_config(serialize=self.serial)
             for a in range(ps.n):
-                ad = 0.0
                 if self.active[a]:
-                    ad = self._apply(a, self.uz, self.z) + beta * self.ad[a]
-                    dad += self.d[a] * ad
-                self.ad[a] = ad
+                    dad += self._image(a, self._apply(a, self.uz, self.z), beta)
+                else:
+                    self.ad[a] = 0.0
         step = self.rz[None] / dad if dad > 0.0 else 0.0
         rz, total = 0.0, 0.0
         self.worst[None] = 0.0

@@ -226,9 +226,7 @@ class DfsphSolver(SolverBase):
                     break
                 error = solve.rescore(q, scale)
         solve.finish(dt)
-        counts = self.iterations[name]
-        counts[0], counts[1], counts[2] = counts[0] + 1, counts[1] + done, max(counts[2], done)
-        self.last_error[name] = error
+        self._tally(name, 1, done, done, error)
         if error > tolerance:
             self.cap_hits += 1
             if not math.isfinite(error) or error > 100.0 * tolerance:
@@ -323,9 +321,14 @@ class DfsphSolver(SolverBase):
         for k, name in enumerate(SOLVES):
             ran, total, most = (int(v) for v in done["iterations"][k])
             if ran:
-                counts = self.iterations[name]
-                counts[0], counts[1], counts[2] = counts[0] + ran, counts[1] + total, max(counts[2], most)
-                self.last_error[name] = float(done["error"][k])
+                self._tally(name, ran, total, most, float(done["error"][k]))
+
+    def _tally(self, name: str, solves: int, iterations: int, most: int, error: float) -> None:
+        """Count `solves` solves of `name` taking `iterations` in all, `most` in one, the last
+        ending at mean error `error`."""
+        counts = self.iterations[name]
+        counts[0], counts[1], counts[2] = counts[0] + solves, counts[1] + iterations, max(counts[2], most)
+        self.last_error[name] = error
 
     # -- measuring ----------------------------------------------------------
     def measure(self) -> list[float]:
