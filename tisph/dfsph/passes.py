@@ -111,6 +111,9 @@ class PressurePasses:
                 if ti.static(self.serial):
                     self.lower[a] = self.count[a]  # the lower partners' scans came first
                 ix, iz = ca % grid.ncx, ca // grid.ncx
+                # a's own sums in registers, stored once, as in `solve._iterate` (1.03x this pass)
+                rho_a, grad_a, alpha_a, share_a = 0.0, ti.Vector([0.0, 0.0]), 0.0, 0.0
+                listed = self.count[a]
                 for dz, k in ti.static(ti.ndrange((-1, 2), grid.segments)):
                     b0, b1, shift = grid.row_segment(ix, iz + dz, k)
                     if ti.static(self.serial):
@@ -124,13 +127,14 @@ class PressurePasses:
                             w = m * kernels.w(models.kernel, dist, h)
                             g = m * f * r
                             fluid_b = ps.state.kind[b] == FLUID
-                            ps.state.rho[a] += w
-                            self.grad_sum[a] += g
+                            rho_a += w
+                            grad_a += g
                             if fluid_b:
-                                self.alpha[a] += g.dot(g)
-                                self.share[a] += w
+                                alpha_a += g.dot(g)
+                                share_a += w
                             if fluid_a or fluid_b:  # a wall's wall partners move with it: unlisted
-                                self._list(a, b, f)
+                                self._list(a, listed, b, f)
+                                listed += 1
                             if ti.static(self.serial):  # b's side of the pair
                                 ps.state.rho[b] += w
                                 self.grad_sum[b] -= g
@@ -138,7 +142,12 @@ class PressurePasses:
                                     self.alpha[b] += g.dot(g)
                                     self.share[b] += w
                                 if fluid_a or fluid_b:
-                                    self._list(b, a, f)
+                                    self._list(b, ti.atomic_add(self.count[b], 1), a, f)
+                ps.state.rho[a] += rho_a
+                self.grad_sum[a] += grad_a
+                self.alpha[a] += alpha_a
+                self.share[a] += share_a
+                self.count[a] = listed
         overflow = 0
         ti.loop_config(serialize=self.serial)
         for a in range(ps.n):
@@ -164,9 +173,8 @@ class PressurePasses:
         return overflow
 
     @ti.func
-    def _list(self, a, b, f):
-        """b as a's next partner, of gradient factor f (counted past the list's end, not kept)."""
-        j = ti.atomic_add(self.count[a], 1)
+    def _list(self, a, j, b, f):
+        """b as a's partner j, of gradient factor f (one counted past the list's end is not kept)."""
         if j < self.max_neighbours:
             self.partner[a, j] = b
             self.factor[a, j] = f

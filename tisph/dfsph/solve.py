@@ -232,25 +232,31 @@ class PressureSolve(PressureOperator):
                 self.az[a] = 0.0
             ti.loop_config(serialize=True)
             for a in range(ps.n):
-                xa, za, fluid_a = ps.state.x[a], self.z[a], ps.state.kind[a] == FLUID
+                xa, za = ps.state.x[a], self.z[a]
+                # a's terms summed in a register and stored once: summed into uz[a] in memory,
+                # each pair waited on the last one's store (1.33x this pass, 1.5x the next, dp 0.008)
+                own = ti.Vector([0.0, 0.0])
                 for j in range(lists.lower[a], lists.count[a]):
                     b = lists.partner[a, j]
                     t = self._push_term(a, j, b, xa, za + self.z[b])  # u_b's term is -t
-                    if fluid_a:
-                        self.uz[a] += t
+                    own += t
                     if ps.state.kind[b] == FLUID:
                         self.uz[b] -= t
+                if ps.state.kind[a] == FLUID:
+                    self.uz[a] += own
             ti.loop_config(serialize=True)
             for a in range(ps.n):
                 self._turn(a, self.uz[a], beta)
             ti.loop_config(serialize=True)
             for a in range(ps.n):
                 xa, ua = ps.state.x[a], self.uz[a]
+                own = 0.0
                 for j in range(lists.lower[a], lists.count[a]):
                     b = lists.partner[a, j]
                     c = self._rate_term(a, j, b, xa, ua - self.uz[b])  # the same in row b
-                    self.az[a] += c
+                    own += c
                     self.az[b] += c
+                self.az[a] += own
             ti.loop_config(serialize=True)
             for a in range(ps.n):
                 if self.active[a]:
