@@ -60,7 +60,7 @@ class PressureSolve(PressureOperator):
         # term is -u_a's, A's the same in both rows): 1.02-1.14x a step at dp 0.008, 1.12x at
         # 0.012, 1.0x at 0.02 (docs/dfsph.md).  Threads and GPUs gather each row instead.
         self.scatter = serial
-        self.az = ti.field(real, n) if serial else None  # A z before the walls' regularisation
+        self.az = ti.field(real, n) if serial else None  # `_rates`: A z or A q unregularised, D rho / Dt
         self.rz = ti.field(real, ())  # r . z
         self.beta = ti.field(real, ())  # d = z + beta d at the next iteration (0 after a restart)
         self.error = ti.field(real, ())  # mean error of the active fluid over rho0
@@ -79,37 +79,62 @@ class PressureSolve(PressureOperator):
         over the lists; then q = 0 off the set (the rest is the warm start), u following by
         `_drop`, and the residual r = b - A q (`_rescore`).  Returns the mean error."""
         ps, lists = self.ps, self.lists
-        rho0 = self.prm.rho0[None]
         self.n_active[None] = 0
-        ti.loop_config(serialize=self.serial)
-        for a in range(ps.n):
-            on = 0
-            b = 0.0
-            u = ti.Vector([0.0, 0.0])
-            if ps.state.kind[a] != EXCLUDED and lists.alpha[a] > 0.0:
-                rate = 0.0
+        if ti.static(self.scatter):  # each listed pair once: D rho / Dt into az, and u, of both sides
+            ti.loop_config(serialize=True)
+            for a in range(ps.n):
+                self.az[a], self.u[a] = 0.0, ti.Vector([0.0, 0.0])
+            ti.loop_config(serialize=True)
+            for a in range(ps.n):
+                xa, va, qa = ps.state.x[a], ps.state.v[a], q[a]
+                rate, u = 0.0, ti.Vector([0.0, 0.0])  # a's terms in registers (`_iterate`)
+                for j in range(lists.lower[a], lists.count[a]):
+                    b = lists.partner[a, j]
+                    c = self._rate_term(a, j, b, xa, va - ps.state.v[b])  # the same in row b
+                    t = self._push_term(a, j, b, xa, qa + q[b])  # u_b's term is -t
+                    rate += c
+                    self.az[b] += c
+                    u += t
+                    if ps.state.kind[b] == FLUID:
+                        self.u[b] -= t
+                if ps.state.kind[a] == FLUID:
+                    self.u[a] += u
+                self.az[a] += rate  # through the field: `rate + az[a]` as the argument came out
+                self._enter(a, dt, self.az[a], divergence)  # rounded otherwise in `launch`'s copy
+        else:
+            ti.loop_config(serialize=self.serial)
+            for a in range(ps.n):
+                rate, u = 0.0, ti.Vector([0.0, 0.0])
                 if ps.state.kind[a] == FLUID:
                     rate, u = self._rate_and_u(a, ps.state.v, q)
-                else:
+                elif ps.state.kind[a] != EXCLUDED and lists.alpha[a] > 0.0:
                     rate = self._rate(a, ps.state.v)
-                if ti.static(divergence):
-                    b = rate / dt
-                else:
-                    b = (ps.state.rho[a] + dt * rate - rho0) / (dt * dt)
-                if ps.state.rho[a] >= SURFACE_DENSITY * rho0 or (not divergence and b > 0.0):
-                    on = 1
-            elif ps.state.kind[a] == FLUID:
-                u = self._u(a, q)
-            self.active[a] = on
-            self.rhs[a] = b
-            self.u[a] = u
-            if on and ps.state.kind[a] == FLUID:
-                self.n_active[None] += 1
+                self.u[a] = u
+                self._enter(a, dt, rate, divergence)
         ti.loop_config(serialize=self.serial)
         for a in range(ps.n):
             if not self.active[a] and q[a] != 0.0:
                 self._drop(a, q, False)
         return self._rescore(q, scale, True)
+
+    @ti.func
+    def _enter(self, a, dt, rate, divergence: ti.template()):
+        """Particle a's right-hand side b from its D rho / Dt `rate`, and whether it is on the set:
+        solved (alpha > 0), and at least SURFACE_DENSITY rho0 or, in the density solve, to be
+        compressed."""
+        ps, rho0 = self.ps, self.prm.rho0[None]
+        on, b = 0, 0.0
+        if ps.state.kind[a] != EXCLUDED and self.lists.alpha[a] > 0.0:
+            if ti.static(divergence):
+                b = rate / dt
+            else:
+                b = (ps.state.rho[a] + dt * rate - rho0) / (dt * dt)
+            if ps.state.rho[a] >= SURFACE_DENSITY * rho0 or (not divergence and b > 0.0):
+                on = 1
+        self.active[a] = on
+        self.rhs[a] = b
+        if on and ps.state.kind[a] == FLUID:
+            self.n_active[None] += 1
 
     @ti.func
     def _drop(self, a, q: ti.template(), residual: ti.template()):
@@ -154,6 +179,8 @@ class PressureSolve(PressureOperator):
         computed from u (`fresh`) or as `_drop` left it; the next iteration starts along d = z
         (beta = 0).  Returns the mean error (`_error`)."""
         ps = self.ps
+        if ti.static(fresh and self.scatter):
+            self._rates(self.u)
         rz, total = 0.0, 0.0
         self.worst[None] = 0.0
         ti.loop_config(serialize=self.serial)
@@ -161,7 +188,9 @@ class PressureSolve(PressureOperator):
             r, z = 0.0, 0.0
             if self.active[a]:
                 r = self.r[a]
-                if ti.static(fresh):
+                if ti.static(fresh and self.scatter):
+                    r = self.rhs[a] - self._regularised(a, self.az[a], q)
+                elif ti.static(fresh):
                     r = self.rhs[a] - self._apply(a, self.u, q)
                 z = r * self._inverse_diagonal(a)
                 rz += r * z
@@ -169,6 +198,25 @@ class PressureSolve(PressureOperator):
             self.r[a], self.z[a] = r, z
         self.rz[None], self.beta[None] = rz, 0.0
         return self._mean(total)
+
+    @ti.func
+    def _rates(self, f: ti.template()):
+        """az_a = sum_b m (f_a - f_b) . grad W_ab (`_rate` of every particle) on one thread,
+        each listed pair met once, from its lower index: the term is the same in row b."""
+        ps, lists = self.ps, self.lists
+        ti.loop_config(serialize=True)
+        for a in range(ps.n):
+            self.az[a] = 0.0
+        ti.loop_config(serialize=True)
+        for a in range(ps.n):
+            xa, fa = ps.state.x[a], f[a]
+            own = 0.0  # a's terms in a register (`_iterate`)
+            for j in range(lists.lower[a], lists.count[a]):
+                b = lists.partner[a, j]
+                c = self._rate_term(a, j, b, xa, fa - f[b])
+                own += c
+                self.az[b] += c
+            self.az[a] += own
 
     @ti.func
     def _release(self, q: ti.template()):
@@ -229,12 +277,11 @@ class PressureSolve(PressureOperator):
             ti.loop_config(serialize=True)
             for a in range(ps.n):
                 self.uz[a] = ti.Vector([0.0, 0.0])
-                self.az[a] = 0.0
             ti.loop_config(serialize=True)
             for a in range(ps.n):
                 xa, za = ps.state.x[a], self.z[a]
                 # a's terms summed in a register and stored once: summed into uz[a] in memory,
-                # each pair waited on the last one's store (1.33x this pass, 1.5x the next, dp 0.008)
+                # each pair waited on the last one's store (1.33x this pass, 1.5x `_rates`, dp 0.008)
                 own = ti.Vector([0.0, 0.0])
                 for j in range(lists.lower[a], lists.count[a]):
                     b = lists.partner[a, j]
@@ -247,16 +294,7 @@ class PressureSolve(PressureOperator):
             ti.loop_config(serialize=True)
             for a in range(ps.n):
                 self._turn(a, self.uz[a], beta)
-            ti.loop_config(serialize=True)
-            for a in range(ps.n):
-                xa, ua = ps.state.x[a], self.uz[a]
-                own = 0.0
-                for j in range(lists.lower[a], lists.count[a]):
-                    b = lists.partner[a, j]
-                    c = self._rate_term(a, j, b, xa, ua - self.uz[b])  # the same in row b
-                    own += c
-                    self.az[b] += c
-                self.az[a] += own
+            self._rates(self.uz)
             ti.loop_config(serialize=True)
             for a in range(ps.n):
                 if self.active[a]:
