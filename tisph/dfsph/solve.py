@@ -71,7 +71,6 @@ class PressureSolve(PressureOperator):
         return [f for f in (self.rhs, self.r, self.z, self.d, self.ad, self.az, self.active, self.u, self.ud, self.uz)
                 if f is not None]
 
-    # -- the operator ----------------------------------------------------------
     # -- one solve --------------------------------------------------------------
     @ti.func
     def _select(self, dt, q: ti.template(), divergence: ti.template(), scale):
@@ -80,14 +79,14 @@ class PressureSolve(PressureOperator):
         `_drop`, and the residual r = b - A q (`_rescore`).  Returns the mean error."""
         ps, lists = self.ps, self.lists
         self.n_active[None] = 0
-        if ti.static(self.scatter):  # each listed pair once: D rho / Dt into az, and u, of both sides
+        if ti.static(self.scatter):  # `_rates(v)` and `_pushes(q, u)` in one loop: 1.23x apart
             ti.loop_config(serialize=True)
             for a in range(ps.n):
                 self.az[a], self.u[a] = 0.0, ti.Vector([0.0, 0.0])
             ti.loop_config(serialize=True)
             for a in range(ps.n):
                 xa, va, qa = ps.state.x[a], ps.state.v[a], q[a]
-                rate, u = 0.0, ti.Vector([0.0, 0.0])  # a's terms in registers (`_iterate`)
+                rate, u = 0.0, ti.Vector([0.0, 0.0])  # a's terms in registers (`_pushes`)
                 for j in range(lists.lower[a], lists.count[a]):
                     b = lists.partner[a, j]
                     c = self._rate_term(a, j, b, xa, va - ps.state.v[b])  # the same in row b
@@ -200,6 +199,28 @@ class PressureSolve(PressureOperator):
         return self._mean(total)
 
     @ti.func
+    def _pushes(self, f: ti.template(), out: ti.template()):
+        """out_a = sum_b m (f_a + f_b) grad W_ab of every fluid particle (`_u` with f for q) on one
+        thread, each listed pair met once, from its lower index: u_b's term is -u_a's.  a's own
+        terms sum in a register (summed into out[a], each pair waited on the last one's store)."""
+        ps, lists = self.ps, self.lists
+        ti.loop_config(serialize=True)
+        for a in range(ps.n):
+            out[a] = ti.Vector([0.0, 0.0])
+        ti.loop_config(serialize=True)
+        for a in range(ps.n):
+            xa, fa = ps.state.x[a], f[a]
+            own = ti.Vector([0.0, 0.0])  # 1.33x this pass, 1.5x `_rates` (dp 0.008)
+            for j in range(lists.lower[a], lists.count[a]):
+                b = lists.partner[a, j]
+                t = self._push_term(a, j, b, xa, fa + f[b])
+                own += t
+                if ps.state.kind[b] == FLUID:
+                    out[b] -= t
+            if ps.state.kind[a] == FLUID:
+                out[a] += own
+
+    @ti.func
     def _rates(self, f: ti.template()):
         """az_a = sum_b m (f_a - f_b) . grad W_ab (`_rate` of every particle) on one thread,
         each listed pair met once, from its lower index: the term is the same in row b."""
@@ -210,7 +231,7 @@ class PressureSolve(PressureOperator):
         ti.loop_config(serialize=True)
         for a in range(ps.n):
             xa, fa = ps.state.x[a], f[a]
-            own = 0.0  # a's terms in a register (`_iterate`)
+            own = 0.0  # a's terms in a register (`_pushes`)
             for j in range(lists.lower[a], lists.count[a]):
                 b = lists.partner[a, j]
                 c = self._rate_term(a, j, b, xa, fa - f[b])
@@ -270,27 +291,11 @@ class PressureSolve(PressureOperator):
         """One conjugate-gradient iteration, d = z + beta d, then q += alpha d, r -= alpha A d,
         in three passes: A d = A z + beta A d_old and u(d) = u(z) + beta u(d_old) (u is linear),
         so the new direction needs no pass of its own.  Returns the mean error (`_error`)."""
-        ps, lists = self.ps, self.lists
+        ps = self.ps
         beta = self.beta[None]
         dad = 0.0
         if ti.static(self.scatter):  # each listed pair once, from its lower index (`lists.lower`)
-            ti.loop_config(serialize=True)
-            for a in range(ps.n):
-                self.uz[a] = ti.Vector([0.0, 0.0])
-            ti.loop_config(serialize=True)
-            for a in range(ps.n):
-                xa, za = ps.state.x[a], self.z[a]
-                # a's terms summed in a register and stored once: summed into uz[a] in memory,
-                # each pair waited on the last one's store (1.33x this pass, 1.5x `_rates`, dp 0.008)
-                own = ti.Vector([0.0, 0.0])
-                for j in range(lists.lower[a], lists.count[a]):
-                    b = lists.partner[a, j]
-                    t = self._push_term(a, j, b, xa, za + self.z[b])  # u_b's term is -t
-                    own += t
-                    if ps.state.kind[b] == FLUID:
-                        self.uz[b] -= t
-                if ps.state.kind[a] == FLUID:
-                    self.uz[a] += own
+            self._pushes(self.z, self.uz)
             ti.loop_config(serialize=True)
             for a in range(ps.n):
                 self._turn(a, self.uz[a], beta)
