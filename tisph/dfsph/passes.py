@@ -85,7 +85,7 @@ class PressurePasses:
         than the list holds.  On one thread each pair is met once, from its lower index, and
         written to both sides (F_ba = F_ab, grad W_ba = -grad W_ab): half the distances and
         kernels of a scan from both ends, and the lists come out in the order of the partners'
-        index and the sums in the order a scan from both ends adds them, to the bit.  Threads
+        index, as that scan finds them (the sums add in another order: round-off).  Threads
         and GPUs scan from both ends, each particle writing its own sums and list only (the
         scatter ran off on Vulkan: a shaken tank's density solve failed within 25 steps)."""
         ps, grid = self.ps, self.grid
