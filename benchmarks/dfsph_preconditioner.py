@@ -6,7 +6,8 @@ Runs variation 1 under DFSPH to `--t0`, then captures the next step's divergence
 starts (its active set, right-hand side, warm start and the neighbour list) and solves that
 system in NumPy, transcribed from `tisph/dfsph/solve.py`, to the solver's own stopping rule
 (mean error within `dfsph.divergence_tolerance`, none above `WORST` tolerances):
-- by Jacobi-preconditioned CG, the solver's method (its error history matches the solver's);
+- by Jacobi-preconditioned CG (its error history matched the solver's while it used CG);
+- by Jacobi-preconditioned conjugate residuals, one operator pass an iteration as CG's;
 - by CG with an additive two-level preconditioner, M^-1 = D^-1 + P (P^T A P)^-1 P^T, where P
   holds piecewise-constant aggregates of `--blocks` x `--blocks` particle spacings
   (smoothed-aggregation multigrid's coarse space, without the smoothing);
@@ -50,6 +51,7 @@ def capture(dp: float, t0: float):
         return error
 
     solve.begin = begin_and_keep
+    d._serial = False  # the solve from Python (`begin`), not in one launch
     assert d.step(), d.reason
     return d, held
 
@@ -100,6 +102,32 @@ def pcg(system: System, rhs, q0, precondition, done, cap: int = 200):
         z = precondition(r)
         rz, rz_old = r @ z, rz
         d = z + rz / rz_old * d
+    return cap, history, q, r
+
+
+def pcr(system: System, rhs, q0, precondition, done, cap: int = 200):
+    """Preconditioned conjugate residuals (Saad 2003, alg. 6.20 with M^-1): one operator pass
+    an iteration, as CG, but minimising the preconditioned residual, not A's energy norm of the
+    error; returns as `pcg`."""
+    q = q0.copy()
+    r = np.where(system.active, rhs - system.apply(q), 0.0)
+    z = precondition(r)
+    az = system.apply(z)
+    d, ad, zaz, history = z.copy(), az.copy(), z @ az, []
+    for k in range(cap + 1):
+        history.append(done(r))
+        if history[-1][-1]:
+            return k, history, q, r
+        mad = precondition(ad)
+        step = zaz / (ad @ mad)
+        q += step * d
+        r -= step * ad
+        z -= step * mad
+        az = system.apply(z)
+        zaz, zaz_old = z @ az, zaz
+        beta = zaz / zaz_old
+        d = z + beta * d
+        ad = az + beta * ad
     return cap, history, q, r
 
 
@@ -200,7 +228,7 @@ def main() -> None:
     ap.add_argument("--block-jacobi", type=float, nargs="*", default=[])
     ap.add_argument("--local", action="store_true")
     args = ap.parse_args()
-    from tisph.dfsph.solve import WALL_REGULARISATION
+    from tisph.dfsph.operator import WALL_REGULARISATION
     from tisph.dfsph.solver import WORST
 
     d, held = capture(args.dp, args.t0)
@@ -220,6 +248,7 @@ def main() -> None:
     print(f"variation 1, dp = {args.dp:g}, the divergence solve of the step after t = {args.t0:g} s: "
           f"{int(fluid_on.sum())} active fluid particles, {int(system.active.sum())} unknowns")
     show("Jacobi-preconditioned CG (the solver's)", *pcg(system, held["b"], held["q"], lambda r: system.jacobi * r, done))
+    show("Jacobi-preconditioned conjugate residuals", *pcr(system, held["b"], held["q"], lambda r: system.jacobi * r, done))
     for block in args.blocks:
         precondition, nc = two_level(system, block, args.dp)
         show(f"two-level, {block:g} x {block:g} dp aggregates ({nc} coarse unknowns)",
