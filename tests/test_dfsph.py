@@ -199,13 +199,70 @@ def test_taking_particles_off_the_set_keeps_u_and_the_residual_those_of_q(small_
     solve.begin(dt, q, False, dt * dt)
     before = check("set-up")
     for _ in range(3):
-        solve.iterate(q, dt * dt)
+        solve.iterate(q, dt * dt, False)
     tension = before & (q.to_numpy() < 0.0)
     assert tension.sum() > 0  # the release below has particles to take off
     assert solve.release(q) == tension.sum()
     solve.rescore(q, dt * dt)
     after = check("release")
     assert np.array_equal(after, before & ~tension)
+
+
+@pytest.mark.parametrize("residuals", [False, True], ids=["conjugate-gradients", "conjugate-residuals"])
+def test_the_krylov_iterations_follow_a_numpy_transcription(small_settings, residuals):
+    """Four iterations of either method (`krylov.py`: CG for the density solve, CR for the
+    divergence solve) from the density solve's set-up after 20 shaken steps, against the same
+    method written out here on the transcribed system restricted to the active set: q and r
+    agree to round-off, and CR's residual falls in M^-1's norm at every iteration, as it must
+    (it minimises that norm over a growing space; CG minimises A's energy norm instead)."""
+    from tisph.dfsph.operator import WALL_REGULARISATION
+
+    solver, dt, U, D, fluid, st = _shaken_before_a_density_solve(small_settings)
+    solve, q = solver.solver, solver.particles.state.q
+    A = D @ U
+    A[~fluid] += WALL_REGULARISATION * np.diag(np.diag(A))[~fluid]
+    b = (st["rho"] + dt * (D @ solver.particles.state.v.to_numpy().reshape(-1)) - 1000.0) / dt ** 2
+    solve.begin(dt, q, False, dt * dt)
+    on = solve.active.to_numpy() == 1
+    A, b, x = A[np.ix_(on, on)], b[on], q.to_numpy()[on]
+    m = 1.0 / np.diag(A)  # M^-1, the DFSPH factor's diagonal (the walls' rows regularised)
+    r = b - A @ x
+    z = m * r
+    d, ad = z.copy(), A @ z
+    s = z @ ad if residuals else r @ z
+    norms = [r @ (m * r)]
+    for _ in range(4):
+        solve.iterate(q, dt * dt, residuals)
+        step = s / (ad @ (m * ad)) if residuals else s / (d @ ad)
+        x, r = x + step * d, r - step * ad
+        z = m * r
+        last, s = s, (z @ (A @ z) if residuals else r @ z)
+        d = z + s / last * d
+        ad = A @ d
+        norms.append(r @ (m * r))
+    assert np.allclose(q.to_numpy()[on], x, rtol=0.0, atol=1e-9 * np.abs(x).max())
+    assert np.allclose(solve.r.to_numpy()[on], r, rtol=0.0, atol=1e-9 * np.abs(b).max())
+    assert norms[-1] < 0.5 * norms[0]  # the iterations do work
+    if residuals:
+        assert all(later < earlier for earlier, later in zip(norms, norms[1:]))
+
+
+def test_the_divergence_solve_starts_from_its_damped_warm_start(small_settings):
+    """The divergence solve starts from DIVERGENCE_WARM_START of the last step's stiffness on
+    its set, and from 0 off it (solve.py)."""
+    from tisph.dfsph.solve import DIVERGENCE_WARM_START
+
+    solver = new_solver(small_settings(**DFSPH, **SHAKEN))
+    for _ in range(20):
+        assert solver.step(), solver.reason
+    q = solver.particles.state.q_v
+    before = q.to_numpy()
+    assert np.abs(before).max() > 0.0
+    solver.solver.begin(solver.dt, q, True, solver.dt)
+    on = solver.solver.active.to_numpy() == 1
+    assert 0.0 < DIVERGENCE_WARM_START < 1.0
+    assert np.array_equal(q.to_numpy()[on], before[on] * DIVERGENCE_WARM_START)
+    assert np.all(q.to_numpy()[~on] == 0.0)
 
 
 def test_a_shaken_tank_keeps_its_volume(small_settings):

@@ -1,9 +1,16 @@
-"""DFSPH's two pressure solves by preconditioned conjugate gradients over the neighbour list.
+"""DFSPH's two pressure solves over the neighbour list: the active set, the set-up, the release.
 
 Bender & Koschier (2015, 2017) solve each constraint by a Jacobi-style iteration whose
-diagonal is the DFSPH factor; here the same linear system is solved by conjugate gradients
-with that diagonal as the preconditioner (Jacobi-preconditioned CG: Saad 2003, alg. 9.1),
-which carries a pressure down a column of N layers in O(N) iterations, not O(N^2).
+diagonal is the DFSPH factor; here the same linear system is solved by a Krylov method with
+that diagonal as the preconditioner (`krylov.py`), which carries a pressure down a column of N
+layers in O(N) iterations, not O(N^2): the density solve by conjugate gradients, the
+divergence solve by conjugate residuals.  The solves stop on the residual, its mean and its
+largest value.  Past the mean the divergence solve chases the largest residual of a few
+particles, and there CR, which minimises the residual, takes 1.4-1.5x fewer iterations than CG,
+which minimises A's energy norm of the error (docs/dfsph.md).  CR leaves more of the smooth
+modes, which the residual hardly sees, in the stiffness carried from step to step, so the
+divergence solve starts from DIVERGENCE_WARM_START of the last one.  The density solve's
+smooth modes are the pressure at depth: CG keeps them.
 
 The unknown is q_a = p_a / rho_a^2 of each active particle (fluid and wall); u(q), the push,
 and A q, the change of D rho / Dt it makes, are `operator.py`'s.  The solves ask
@@ -34,14 +41,17 @@ import taichi as ti
 
 from ..particles import EXCLUDED
 from ..scene import FLUID
-from .operator import PressureOperator
+from .krylov import KrylovPasses
 
 SURFACE_DENSITY = 0.99  # below this fraction of rho0 (and not compressed) a particle is free surface
+# Still water at h = 1.5 dp read 1.009-1.011 rho g depth from the whole last stiffness (its
+# divergence part drifting to -1.5 %), 1.003-1.007 from 0.95 of it (CG: 1.006-1.007)
+DIVERGENCE_WARM_START = 0.95
 
 
 @ti.data_oriented
-class PressureSolve(PressureOperator):
-    """The conjugate-gradient work fields and the passes of one solve; `lists` holds the
+class PressureSolve(KrylovPasses):
+    """The Krylov work fields and the passes of one solve; `lists` holds the
     partners, their gradient factors, the DFSPH factor and the solve's scalars."""
 
     def __init__(self, ps, lists, prm, real, serial: bool):
@@ -49,9 +59,10 @@ class PressureSolve(PressureOperator):
         n = ps.n
         self.rhs = ti.field(real, n)  # b
         self.r = ti.field(real, n)  # residual b - A q
-        self.z = ti.field(real, n)  # preconditioned residual
+        self.z = ti.field(real, n)  # preconditioned residual M^-1 r
         self.d = ti.field(real, n)  # search direction
         self.ad = ti.field(real, n)  # A d
+        self.azr = ti.field(real, n)  # A z, regularised
         self.active = ti.field(ti.i32, n)
         self.u = ti.Vector.field(2, real, n)  # u(q) of the current q
         self.ud = ti.Vector.field(2, real, n)  # u(d)
@@ -61,15 +72,14 @@ class PressureSolve(PressureOperator):
         # 0.012, 1.0x at 0.02 (docs/dfsph.md).  Threads and GPUs gather each row instead.
         self.scatter = serial
         self.az = ti.field(real, n) if serial else None  # `_rates`: A z or A q unregularised, D rho / Dt
-        self.rz = ti.field(real, ())  # r . z
-        self.beta = ti.field(real, ())  # d = z + beta d at the next iteration (0 after a restart)
+        self.last = ti.field(real, ())  # the last iteration's r . z (CG) or z . A z (CR); 0: d = z
         self.error = ti.field(real, ())  # mean error of the active fluid over rho0
         self.worst = ti.field(real, ())  # largest error over rho0
         self.n_active = ti.field(ti.i32, ())  # active fluid particles
 
     def fields(self):
-        return [f for f in (self.rhs, self.r, self.z, self.d, self.ad, self.az, self.active, self.u, self.ud, self.uz)
-                if f is not None]
+        return [f for f in (self.rhs, self.r, self.z, self.d, self.ad, self.azr, self.az, self.active, self.u, self.ud,
+                            self.uz) if f is not None]
 
     # -- one solve --------------------------------------------------------------
     @ti.func
@@ -78,6 +88,10 @@ class PressureSolve(PressureOperator):
         over the lists; then q = 0 off the set (the rest is the warm start), u following by
         `_drop`, and the residual r = b - A q (`_rescore`).  Returns the mean error."""
         ps, lists = self.ps, self.lists
+        if ti.static(divergence):
+            ti.loop_config(serialize=self.serial)
+            for a in range(ps.n):
+                q[a] *= DIVERGENCE_WARM_START
         self.n_active[None] = 0
         if ti.static(self.scatter):  # `_rates(v)` and `_pushes(q, u)` in one loop: 1.23x apart
             ti.loop_config(serialize=True)
@@ -174,13 +188,13 @@ class PressureSolve(PressureOperator):
 
     @ti.func
     def _rescore(self, q: ti.template(), scale, fresh: ti.template()):
-        """z = M^-1 r, r . z and the errors of the active set, r = 0 off it, with r = b - A q
-        computed from u (`fresh`) or as `_drop` left it; the next iteration starts along d = z
-        (beta = 0).  Returns the mean error (`_error`)."""
+        """z = M^-1 r and the errors of the active set, r = 0 off it, with r = b - A q computed from
+        u (`fresh`) or as `_drop` left it; the next iteration starts along d = z (a restart).
+        Returns the mean error (`_error`)."""
         ps = self.ps
         if ti.static(fresh and self.scatter):
             self._rates(self.u)
-        rz, total = 0.0, 0.0
+        total = 0.0
         self.worst[None] = 0.0
         ti.loop_config(serialize=self.serial)
         for a in range(ps.n):
@@ -192,52 +206,10 @@ class PressureSolve(PressureOperator):
                 elif ti.static(fresh):
                     r = self.rhs[a] - self._apply(a, self.u, q)
                 z = r * self._inverse_diagonal(a)
-                rz += r * z
                 total += self._error(a, r, scale)
             self.r[a], self.z[a] = r, z
-        self.rz[None], self.beta[None] = rz, 0.0
+        self.last[None] = 0.0
         return self._mean(total)
-
-    @ti.func
-    def _pushes(self, f: ti.template(), out: ti.template()):
-        """out_a = sum_b m (f_a + f_b) grad W_ab of every fluid particle (`_u` with f for q) on one
-        thread, each listed pair met once, from its lower index: u_b's term is -u_a's.  a's own
-        terms sum in a register (summed into out[a], each pair waited on the last one's store)."""
-        ps, lists = self.ps, self.lists
-        ti.loop_config(serialize=True)
-        for a in range(ps.n):
-            out[a] = ti.Vector([0.0, 0.0])
-        ti.loop_config(serialize=True)
-        for a in range(ps.n):
-            xa, fa = ps.state.x[a], f[a]
-            own = ti.Vector([0.0, 0.0])  # 1.33x this pass, 1.5x `_rates` (dp 0.008)
-            for j in range(lists.lower[a], lists.count[a]):
-                b = lists.partner[a, j]
-                t = self._push_term(a, j, b, xa, fa + f[b])
-                own += t
-                if ps.state.kind[b] == FLUID:
-                    out[b] -= t
-            if ps.state.kind[a] == FLUID:
-                out[a] += own
-
-    @ti.func
-    def _rates(self, f: ti.template()):
-        """az_a = sum_b m (f_a - f_b) . grad W_ab (`_rate` of every particle) on one thread,
-        each listed pair met once, from its lower index: the term is the same in row b."""
-        ps, lists = self.ps, self.lists
-        ti.loop_config(serialize=True)
-        for a in range(ps.n):
-            self.az[a] = 0.0
-        ti.loop_config(serialize=True)
-        for a in range(ps.n):
-            xa, fa = ps.state.x[a], f[a]
-            own = 0.0  # a's terms in a register (`_pushes`)
-            for j in range(lists.lower[a], lists.count[a]):
-                b = lists.partner[a, j]
-                c = self._rate_term(a, j, b, xa, fa - f[b])
-                own += c
-                self.az[b] += c
-            self.az[a] += own
 
     @ti.func
     def _release(self, q: ti.template()):
@@ -255,98 +227,15 @@ class PressureSolve(PressureOperator):
                     self.n_active[None] -= 1
         return released
 
-    @ti.func
-    def _error(self, a, r, scale):
-        """|r| scale / rho0 of active particle a: its share of the mean error if it is fluid
-        (returned), and into `worst` (walls too)."""
-        e = ti.abs(r) * scale / self.prm.rho0[None]
-        ti.atomic_max(self.worst[None], e)
-        share = 0.0
-        if self.ps.state.kind[a] == FLUID:
-            share = e
-        return share
-
-    @ti.func
-    def _mean(self, total):
-        """The mean error of the active fluid from its summed `_error`s, into `error`."""
-        self.error[None] = total / ti.max(self.n_active[None], 1)
-        return self.error[None]
-
-    @ti.func
-    def _turn(self, a, uz, beta):
-        """The new direction at particle a: d = z + beta d and u(d) = u(z) + beta u(d_old)."""
-        self.ud[a] = uz + beta * self.ud[a]
-        if self.active[a]:
-            self.d[a] = self.z[a] + beta * self.d[a]
-
-    @ti.func
-    def _image(self, a, az, beta):
-        """A d = A z + beta A d_old at active particle a, into `ad`; returns its share of d . A d."""
-        ad = az + beta * self.ad[a]
-        self.ad[a] = ad
-        return self.d[a] * ad
-
-    @ti.func
-    def _iterate(self, q: ti.template(), scale):
-        """One conjugate-gradient iteration, d = z + beta d, then q += alpha d, r -= alpha A d,
-        in three passes: A d = A z + beta A d_old and u(d) = u(z) + beta u(d_old) (u is linear),
-        so the new direction needs no pass of its own.  Returns the mean error (`_error`)."""
-        ps = self.ps
-        beta = self.beta[None]
-        dad = 0.0
-        if ti.static(self.scatter):  # each listed pair once, from its lower index (`lists.lower`)
-            self._pushes(self.z, self.uz)
-            ti.loop_config(serialize=True)
-            for a in range(ps.n):
-                self._turn(a, self.uz[a], beta)
-            self._rates(self.uz)
-            ti.loop_config(serialize=True)
-            for a in range(ps.n):
-                if self.active[a]:
-                    dad += self._image(a, self._regularised(a, self.az[a], self.z), beta)
-                else:
-                    self.ad[a] = 0.0
-        else:
-            ti.loop_config(serialize=self.serial)
-            for a in range(ps.n):
-                uz = ti.Vector([0.0, 0.0])
-                if ps.state.kind[a] == FLUID:
-                    uz = self._u(a, self.z)
-                self.uz[a] = uz
-                self._turn(a, uz, beta)
-            ti.loop_config(serialize=self.serial)
-            for a in range(ps.n):
-                if self.active[a]:
-                    dad += self._image(a, self._apply(a, self.uz, self.z), beta)
-                else:
-                    self.ad[a] = 0.0
-        step = self.rz[None] / dad if dad > 0.0 else 0.0
-        rz, total = 0.0, 0.0
-        self.worst[None] = 0.0
-        ti.loop_config(serialize=self.serial)
-        for a in range(ps.n):
-            if self.active[a]:
-                q[a] += step * self.d[a]
-                r = self.r[a] - step * self.ad[a]
-                z = r * self._inverse_diagonal(a)
-                self.r[a], self.z[a] = r, z
-                rz += r * z
-                total += self._error(a, r, scale)
-            if ps.state.kind[a] == FLUID:
-                self.u[a] += step * self.ud[a]
-        self.beta[None] = rz / self.rz[None] if self.rz[None] > 0.0 else 0.0
-        self.rz[None] = rz
-        return self._mean(total)
-
     @ti.kernel
     def begin(self, dt: float, q: ti.template(), divergence: ti.template(), scale: float) -> float:
         """Set up a solve from the last step's `q`; returns the mean error (`_select`)."""
         return self._select(dt, q, divergence, scale)
 
     @ti.kernel
-    def iterate(self, q: ti.template(), scale: float) -> float:
+    def iterate(self, q: ti.template(), scale: float, residuals: ti.template()) -> float:
         """One iteration as a launch of its own; returns the mean error."""
-        return self._iterate(q, scale)
+        return self._iterate(q, scale, residuals)
 
     @ti.kernel
     def release(self, q: ti.template()) -> ti.i32:
@@ -374,7 +263,7 @@ class PressureSolve(PressureOperator):
         done, left = 0, passes
         while left > 0:
             while (error > tolerance or self.worst[None] > worst) and done < cap:
-                error = self._iterate(q, scale)
+                error = self._iterate(q, scale, divergence)
                 done += 1
             left -= 1
             if left > 0:

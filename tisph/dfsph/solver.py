@@ -220,7 +220,7 @@ class DfsphSolver(SolverBase):
             error, done = solve.begin(dt, q, divergence, scale), 0
             for left in range(passes - 1, -1, -1):
                 while (error > tolerance or solve.worst[None] > worst) and done < cap:
-                    error = solve.iterate(q, scale)
+                    error = solve.iterate(q, scale, divergence)
                     done += 1
                 if not left or not solve.release(q):
                     break
