@@ -1,8 +1,8 @@
 """DFSPH's Krylov iterations over the neighbour list: conjugate gradients and conjugate residuals.
 
 Both solve A q = b (`operator.py`) on the active set with the DFSPH factor's diagonal as the
-preconditioner M (M^-1 r = r / A_aa), each iteration one operator pass: u(z), then A z, and
-the new direction's A d and u(d) by linearity (A d = A z + beta A d_old), no pass of their own.
+preconditioner M (M^-1 r = r / A_aa), each iteration one product with A (two passes over the
+list: u(z), then A z), the new direction's A d and u(d) by linearity (A d = A z + beta A d_old).
 
     CG (Saad 2003, alg. 9.1):   s = r . z,    alpha = s / (d . A d)
     CR (Stiefel 1955; Saad 2003, alg. 6.20, in M's inner product):
