@@ -6,7 +6,7 @@ that diagonal as the preconditioner (`krylov.py`), which carries a pressure down
 layers in O(N) iterations, not O(N^2): the density solve by conjugate gradients, the
 divergence solve by conjugate residuals.  The solves stop on the residual, its mean and its
 largest value.  Past the mean the divergence solve chases the largest residual of a few
-particles, and there CR, which minimises the residual, takes 1.4-1.5x fewer iterations than CG,
+particles, and there CR, which minimises the residual, takes 1.4-1.7x fewer iterations than CG,
 which minimises A's energy norm of the error (docs/dfsph.md).  CR leaves more of the smooth
 modes, which the residual hardly sees, in the stiffness carried from step to step, so the
 divergence solve starts from DIVERGENCE_WARM_START of the last one.  The density solve's

@@ -10,7 +10,7 @@ factor are fresh:
 3. x += dt v; the walls move with the tank; failed fluid particles are excluded;
 4. a neighbour sort, then the list, density and factor at the new positions;
 5. the divergence solve: the pressure whose push leaves a mean D rho / Dt within
-   `dfsph.divergence_tolerance` (from the last step's).
+   `dfsph.divergence_tolerance` (from 0.95 of the last step's, by conjugate residuals).
 
 There is no equation of state, so `physics.eos`, `physics.density_diffusion`,
 `time.integrator` and `time.cfl` do not apply; the artificial viscosity uses c0.
