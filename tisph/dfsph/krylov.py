@@ -91,11 +91,12 @@ class KrylovPasses(PressureOperator):
         share = 0.0
         if self.active[a]:
             d = self.z[a] + beta * self.d[a]
-            ad = self.azr[a] + beta * self.ad[a]
+            ad = self.az[a] + beta * self.ad[a]
             self.d[a], self.ad[a] = d, ad
-            share = d * ad
             if ti.static(residuals):
                 share = ad * ad * self._inverse_diagonal(a)
+            else:
+                share = d * ad
         return share
 
     @ti.func
@@ -120,14 +121,14 @@ class KrylovPasses(PressureOperator):
         ti.loop_config(serialize=self.serial)
         for a in range(ps.n):
             if self.active[a]:
-                azr = 0.0
+                az = 0.0
                 if ti.static(self.scatter):
-                    azr = self._regularised(a, self.az[a], self.z)
+                    az = self._regularised(a, self.az[a], self.z)
                 else:
-                    azr = self._apply(a, self.uz, self.z)
-                self.azr[a] = azr
+                    az = self._apply(a, self.uz, self.z)
+                self.az[a] = az  # regularised from here on (`_turn`)
                 if ti.static(residuals):
-                    s += self.z[a] * azr
+                    s += self.z[a] * az
                 else:
                     s += self.r[a] * self.z[a]
         beta = s / self.last[None] if self.last[None] > 0.0 else 0.0

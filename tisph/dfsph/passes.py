@@ -111,7 +111,7 @@ class PressurePasses:
                 if ti.static(self.serial):
                     self.lower[a] = self.count[a]  # the lower partners' scans came first
                 ix, iz = ca % grid.ncx, ca // grid.ncx
-                # a's own sums in registers, stored once, as in `solve._pushes` (1.03x this pass)
+                # a's own sums in registers, stored once, as in `krylov._pushes` (1.03x this pass)
                 rho_a, grad_a, alpha_a, share_a = 0.0, ti.Vector([0.0, 0.0]), 0.0, 0.0
                 listed = self.count[a]
                 for dz, k in ti.static(ti.ndrange((-1, 2), grid.segments)):

@@ -62,7 +62,6 @@ class PressureSolve(KrylovPasses):
         self.z = ti.field(real, n)  # preconditioned residual M^-1 r
         self.d = ti.field(real, n)  # search direction
         self.ad = ti.field(real, n)  # A d
-        self.azr = ti.field(real, n)  # A z, regularised
         self.active = ti.field(ti.i32, n)
         self.u = ti.Vector.field(2, real, n)  # u(q) of the current q
         self.ud = ti.Vector.field(2, real, n)  # u(d)
@@ -71,15 +70,16 @@ class PressureSolve(KrylovPasses):
         # term is -u_a's, A's the same in both rows): 1.02-1.14x a step at dp 0.008, 1.12x at
         # 0.012, 1.0x at 0.02 (docs/dfsph.md).  Threads and GPUs gather each row instead.
         self.scatter = serial
-        self.az = ti.field(real, n) if serial else None  # `_rates`: A z or A q unregularised, D rho / Dt
+        # A row's sum: `_rates`' D rho / Dt, A q or A z unregularised (one thread), then an
+        # iteration's A z, regularised (`_iterate`, either path)
+        self.az = ti.field(real, n)
         self.last = ti.field(real, ())  # the last iteration's r . z (CG) or z . A z (CR); 0: d = z
         self.error = ti.field(real, ())  # mean error of the active fluid over rho0
         self.worst = ti.field(real, ())  # largest error over rho0
         self.n_active = ti.field(ti.i32, ())  # active fluid particles
 
     def fields(self):
-        return [f for f in (self.rhs, self.r, self.z, self.d, self.ad, self.azr, self.az, self.active, self.u, self.ud,
-                            self.uz) if f is not None]
+        return [self.rhs, self.r, self.z, self.d, self.ad, self.az, self.active, self.u, self.ud, self.uz]
 
     # -- one solve --------------------------------------------------------------
     @ti.func
