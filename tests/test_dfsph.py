@@ -250,9 +250,10 @@ def test_the_krylov_iterations_follow_a_numpy_transcription(small_settings, resi
 def test_the_divergence_solve_starts_from_its_damped_warm_start(small_settings):
     """The divergence solve starts from DIVERGENCE_WARM_START of the last step's stiffness on
     its set, and from 0 off it (solve.py)."""
+    from conftest import shared_solver
     from tisph.dfsph.solve import DIVERGENCE_WARM_START
 
-    solver = new_solver(small_settings(**DFSPH, **SHAKEN))
+    solver = shared_solver(small_settings(**DFSPH, **SHAKEN))
     for _ in range(20):
         assert solver.step(), solver.reason
     q = solver.particles.state.q_v
