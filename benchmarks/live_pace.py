@@ -17,7 +17,9 @@ just past t = 0.5 s and prints the readout (sim/wall of the frame's steps, the n
 window shows), the window's own pace with its drawing (the simulated seconds the round added
 over its wall time), its frames a second, and the milliseconds a frame of its drawing as the window measures it
 (widgets, drawing calls and `window.show()`, which renders the frame: on software Vulkan,
-the most of it) and of `show()` alone.  Figures are printed, never asserted.
+the most of it) and of `show()` alone.  The window steps beside `show()` where it pays
+(`LiveWindow.overlapping`: DFSPH on CPU) and takes turns otherwise; with `--turns`, each
+scheme both ways, the rounds alternating.  Figures are printed, never asserted.
 """
 import argparse
 import statistics
@@ -37,6 +39,8 @@ def main() -> None:
     ap.add_argument("--window", action="store_true", help="WCSPH against DFSPH in the window, drawing included")
     ap.add_argument("--frames", type=int, default=40, help="--window: frames a round")
     ap.add_argument("--fps", type=float, default=20.0, help="--window: the window's frame rate (as tisph live --fps)")
+    ap.add_argument("--turns", action="store_true", help="--window: also the steps and the drawing taking turns "
+                                                         "(the window on a GPU) against overlapped (on CPU)")
     args = ap.parse_args()
     from tisph import backend
 
@@ -120,25 +124,32 @@ def window(args) -> None:
     from tisph.live.window import LiveWindow
 
     controllers, starts = scheme_controllers(args)
+    modes = ("overlapped", "turns") if args.turns else ("as the window runs",)
     colours = {}
     win = LiveWindow(controllers["wcsph"], fps=args.fps)
-    figures = {scheme: {"readout": [], "pace": [], "draw_ms": [], "show_ms": [], "fps": []} for scheme in controllers}
+    runs = [(scheme, mode) for scheme in controllers for mode in modes]
+    figures = {run: {"readout": [], "pace": [], "draw_ms": [], "show_ms": [], "fps": []} for run in runs}
     for r in range(args.rounds + 1):  # round 0 compiles each scheme's drawing: not counted
-        for scheme, c in controllers.items():
+        for scheme, mode in runs if r % 2 == 0 else runs[::-1]:
+            c = controllers[scheme]
+            win.join()
             win.c, win._particles, win._stepped_at = c, colours.get(scheme), None
+            win.show_s, win.calls_s = 0.0, 0.0
+            if args.turns:  # both ways, whichever the window would take (`LiveWindow.overlapping`)
+                win.overlapping = (lambda: True) if mode == "overlapped" else (lambda: False)
             rewind(c, starts[scheme])
             sim0 = c.solver.t  # where the warm-up stopped, past 0.5 s
             readouts, draws, shows, t0 = [], [], [], time.perf_counter()
             for _ in range(args.frames):
                 win.frame()
-                t_show = time.perf_counter()
-                win.window.show()
-                shows.append(time.perf_counter() - t_show)
+                win.show()
+                shows.append(win.show_s)
                 readouts.append(c.stats().sim_per_wall)
                 draws.append(win.draw_s)
+            win.join()
             colours[scheme] = win._particles
             if r:
-                f = figures[scheme]
+                f = figures[scheme, mode]
                 f["readout"].append(statistics.median(readouts))
                 wall = time.perf_counter() - t0
                 f["pace"].append((c.solver.t - sim0) / wall)
@@ -147,13 +158,21 @@ def window(args) -> None:
                 f["show_ms"].append(1e3 * statistics.median(shows))
     print(f"{Path(args.scene).name} at dp = {args.dp:g}, the live window at {args.fps:g} frames/s, {args.rounds} "
           f"rounds of {args.frames} frames from t = 0.5 s, medians over the rounds:")
-    for scheme, f in figures.items():
-        print(f"  {scheme}: readout sim/wall {statistics.median(f['readout']):.4f}, the window's pace with its "
-              f"drawing {statistics.median(f['pace']):.4f} simulated s per wall s at {statistics.median(f['fps']):.1f} "
-              f"frames/s; a frame's drawing {statistics.median(f['draw_ms']):.0f} ms (widgets, drawing and "
-              f"show(); show() alone {statistics.median(f['show_ms']):.0f} ms)  (paces: {', '.join(f'{v:.3f}' for v in f['pace'])})")
-    print(f"  ratio of the readouts {statistics.median(figures['dfsph']['readout']) / statistics.median(figures['wcsph']['readout']):.2f}x, "
-          f"of the paces {statistics.median(figures['dfsph']['pace']) / statistics.median(figures['wcsph']['pace']):.2f}x")
+    for (scheme, mode), f in figures.items():
+        print(f"  {scheme}, {mode}: readout sim/wall {statistics.median(f['readout']):.4f}, the window's pace with "
+              f"its drawing {statistics.median(f['pace']):.4f} simulated s per wall s at "
+              f"{statistics.median(f['fps']):.1f} frames/s; a frame's drawing {statistics.median(f['draw_ms']):.0f} ms "
+              f"(widgets, drawing and show(); show() alone {statistics.median(f['show_ms']):.0f} ms)  "
+              f"(paces: {', '.join(f'{v:.3f}' for v in f['pace'])})")
+    for mode in modes:
+        dfsph, wcsph = figures["dfsph", mode], figures["wcsph", mode]
+        print(f"  {mode}: ratio of the readouts {statistics.median(dfsph['readout']) / statistics.median(wcsph['readout']):.2f}x, "
+              f"of the paces {statistics.median(dfsph['pace']) / statistics.median(wcsph['pace']):.2f}x")
+    if args.turns:
+        for scheme in controllers:
+            paces = [a / b for a, b in zip(figures[scheme, "overlapped"]["pace"], figures[scheme, "turns"]["pace"])]
+            print(f"  {scheme}: overlapped over taking turns, the pace {statistics.median(paces):.2f}x (median of "
+                  f"the rounds: {', '.join(f'{v:.2f}' for v in paces)})")
 
 
 if __name__ == "__main__":

@@ -159,9 +159,11 @@ def test_the_scheme_switch_rebuilds_and_the_tolerances_reach_the_solver():
     from tisph.solver import Solver
 
     c = Controller(settings_from_dict(SLOSH))
+    assert not c.solver.launches_span_sorts()  # WCSPH's launch ends at a sort: the window takes turns
     c.set_number("alpha", 0.05)
     c.rebuild(scheme="dfsph")
     assert isinstance(c.solver, DfsphSolver) and c.numbers()["alpha"] == 0.05  # the numbers kept
+    assert c.solver.launches_span_sorts()  # one thread, one launch: the window steps beside show()
     shown = c.scheme_numbers()  # the window's sliders: the scheme's own
     assert "density_tolerance" in shown and "alpha" in shown and "cfl" not in shown and "coefsound" not in shown
     c.set_number("density_tolerance", 1e-9)  # read by the next solve: too tight for its cap
@@ -248,7 +250,7 @@ def test_a_frame_steps_for_what_the_drawing_leaves_and_at_least_as_long_as_it_dr
     """At 20 frames/s: a 7 ms drawing leaves 43 ms of stepping; a 54 ms one (software Vulkan's
     show()) would leave none, and the frame steps 54 ms instead; after a 3 s rebuild, four
     frame times; never under 2 ms."""
-    from tisph.live.window import stepping_budget
+    from tisph.live.pacing import stepping_budget
 
     assert stepping_budget(0.05, 0.007) == pytest.approx(0.043)
     assert stepping_budget(0.05, 0.054) == pytest.approx(0.054)
@@ -257,7 +259,77 @@ def test_a_frame_steps_for_what_the_drawing_leaves_and_at_least_as_long_as_it_dr
     assert stepping_budget(0.001, 0.0005) == pytest.approx(0.002)
 
 
-def test_the_side_panel_fits_the_default_window():
+def test_overlapped_a_frame_steps_beside_show_and_at_least_as_long_as_it_renders():
+    """At 20 frames/s: 5 ms of widgets and drawing calls leave 45 ms of stepping beside show();
+    a 60 ms show() makes it 60 ms; after a 3 s rebuild the steps last the 20 ms show(), a 3 s
+    show() four frame times; never under 2 ms."""
+    from tisph.live.pacing import overlapped_budget
+
+    assert overlapped_budget(0.05, 0.005, 0.02) == pytest.approx(0.045)
+    assert overlapped_budget(0.05, 0.005, 0.06) == pytest.approx(0.06)
+    assert overlapped_budget(0.05, 3.0, 0.02) == pytest.approx(0.02)
+    assert overlapped_budget(0.05, 0.0, 3.0) == pytest.approx(0.2)
+    assert overlapped_budget(0.001, 0.0005, 0.0) == pytest.approx(0.002)
+
+
+def test_the_stepping_thread_steps_one_advance_at_a_time_and_hands_back_its_failure():
+    import threading
+    import time
+
+    from tisph.live.pacing import SteppingThread
+
+    class Fake:
+        def __init__(self, fail=False):
+            self.calls, self.fail = [], fail
+
+        def advance(self, budget_s, lead_s=0.0):
+            start = time.perf_counter()
+            time.sleep(0.02)
+            self.calls.append((budget_s, lead_s, threading.get_ident(), start, time.perf_counter()))
+            if self.fail:
+                raise RuntimeError("unstable")
+
+    stepping, c = SteppingThread(), Fake()
+    stepping.start(c, 0.04, lead_s=0.01)
+    stepping.start(c, 0.05, lead_s=0.02)  # waits for the first
+    stepping.join()
+    (b1, l1, id1, _, end1), (b2, l2, id2, start2, _) = c.calls
+    assert (b1, l1, b2, l2) == (0.04, 0.01, 0.05, 0.02)
+    assert threading.get_ident() not in (id1, id2)  # not the caller's thread
+    assert start2 >= end1  # never two advances at once
+    stepping.start(Fake(fail=True), 0.04, lead_s=0.0)
+    with pytest.raises(RuntimeError, match="unstable"):
+        stepping.join()
+    stepping.join()  # raised once
+
+
+def test_a_lead_carries_the_first_run_past_the_plot_samples(live, monkeypatch):
+    """Beside show() only a launch under way runs (`tisph.live.pacing`): with `lead_s` the first
+    run's stop is `lead_s` at the pace of a run past the time, not the plot's next sample;
+    the later runs stop at the samples again; the pace of a run is the fastest one's."""
+    c = live
+    c.reset()
+    c.advance(0.05)
+    assert c.launch_pace >= c.stats().sim_per_wall > 0.0  # the fastest run, at least the mean
+    stops, real = [], c.solver.advance
+
+    def recorded(t_stop=math.inf, max_steps=64):
+        stops.append((c.solver.t, t_stop))
+        return real(t_stop, max_steps)
+
+    monkeypatch.setattr(c.solver, "advance", recorded)
+    interval = c.settings["output.interval"]
+    c.advance(0.0)
+    (t, stop), = stops
+    assert t < stop <= t + interval  # the next sample
+    stops.clear()
+    c.launch_pace = 0.5
+    c.advance(0.02, lead_s=0.08)
+    (t, stop), later = stops[0], stops[1:]
+    assert stop == pytest.approx(t + 0.04)
+    assert later and all(t < stop <= t + interval for t, stop in later)
+    assert c.launch_pace >= 0.9 * 0.5  # forgotten by a tenth an advance at most
+
     """From ImGui's metrics (7-px characters, 23-px widget rows, 17-px text lines), the panel's
     widest line ends inside the window and its sub-windows stack within the window's height."""
     from tisph.live import window as lw

@@ -20,10 +20,19 @@ SCRIPT = textwrap.dedent("""
     from test_live import SLOSH
     from tisph.live.controller import Controller
     from tisph.live.window import LiveWindow
+    import threading
     c = Controller(settings_from_dict(SLOSH))
     w = LiveWindow(c)
-    times = []
+    times, threads, advance = [], set(), c.advance
+    def recorded(*args, **kwargs):
+        threads.add("main" if threading.current_thread() is threading.main_thread() else "other")
+        return advance(*args, **kwargs)
+    c.advance = recorded
+    frames = [0]
+    w.overlapping = lambda: frames[0] >= 18  # WCSPH takes turns; then beside show(), as DFSPH does
     for k in range(30):
+        frames[0] = k
+        w.join()  # the steps beside the last show(): the controller is ours again
         if k == 3: c.set_model("kernel", "cubic")
         if k == 6: c.colour = "vorticity"
         if k == 9: c.set_number("alpha", 0.1)
@@ -31,9 +40,11 @@ SCRIPT = textwrap.dedent("""
         t0 = time.perf_counter()
         w.frame()
         if k == 29: w.save(Path(sys.argv[1]))
-        w.window.show()
+        w.show()
         times.append(time.perf_counter() - t0)
-    print("ok", c.solver.status, c.solver.steps, c.models()["kernel"], 1.0 / (sum(times[15:]) / 15))
+    w.join()
+    print("ok", c.solver.status, c.solver.steps, c.models()["kernel"], 1.0 / (sum(times[15:]) / 15),
+          ",".join(sorted(threads)))
 """)
 
 
@@ -56,6 +67,7 @@ def test_live_window_runs_switches_and_saves_a_screenshot(tmp_path):
     assert done.returncode == 0, done.stderr[-2000:]
     last = done.stdout.strip().splitlines()[-1].split()
     assert last[:2] == ["ok", "ok"] and int(last[2]) > 0 and last[3] == "cubic"
+    assert last[5] == "main,other"  # taking turns, then beside show() in a thread (`tisph.live.pacing`)
     print(f"live window: {float(last[4]):.1f} frames/s after compilation")
     import imageio.v3 as iio
 

@@ -45,7 +45,7 @@ class Solver(SolverBase):
         self.integrator = self._make_integrator(settings["time.integrator"])
         self._euler_next = False  # a Verlet step that must be Euler (after a switch to Verlet)
         self._forces_fresh = False  # forces at the current state already evaluated
-        self._stepper = None  # several steps a launch (`advance`), built on first use
+        self._stepper = self._make_stepper()
         self._ready()
 
     def restart(self, settings: Settings | None = None) -> None:
@@ -60,7 +60,7 @@ class Solver(SolverBase):
         name = self.settings["time.integrator"]
         if not isinstance(self.integrator, Verlet if name == "verlet" else Symplectic):
             self.integrator = self._make_integrator(name)
-            self._stepper = None
+            self._stepper = self._make_stepper()
         self._sorted_at, self._drift = None, math.inf
         self._euler_next = False
         self.interaction.has_list = False
@@ -88,6 +88,14 @@ class Solver(SolverBase):
                 self.settings["tank.lid"])
         return scheme(self.particles, self.grid, self.prm, tank, self._serial)
 
+    def _make_stepper(self) -> Stepper | None:
+        """Several Symplectic steps a launch (`advance`), None under Verlet or without a
+        neighbour list.  Built with the integrator, not on first use: Taichi makes new fields
+        on the main thread only, and the live window steps in another (`tisph.live.pacing`)."""
+        if not (isinstance(self.integrator, Symplectic) and self.interaction.listing):
+            return None
+        return Stepper(self.particles, self.interaction, self.integrator, self.prm, self._serial)
+
     def set_integrator(self, name: str) -> None:
         """Switch between "symplectic" and "verlet" on a live solver.
 
@@ -100,7 +108,7 @@ class Solver(SolverBase):
         if name != self.settings["time.integrator"]:
             self.settings.values = {**self.settings.values, "time.integrator": name}
             self.integrator = self._make_integrator(name)
-            self._stepper = None  # it runs the integrator it was built with
+            self._stepper = self._make_stepper()  # it runs the integrator it was built with
             self._euler_next = True
             self._forces_fresh = False
 
@@ -193,8 +201,6 @@ class Solver(SolverBase):
                 or not isinstance(self.integrator, Symplectic)
                 or not self.interaction.has_list or not self._cells_hold(self.motion.position(self.t))):
             return self.step()
-        if self._stepper is None:
-            self._stepper = Stepper(self.particles, self.interaction, self.integrator, self.prm, self._serial)
         dt_viscous = min(self._viscous_limit(), 1e300)  # no inf: the kernel's fast math assumes none
         why, steps, floor_steps, t, dt_done, dt, self._drift = self._stepper.run(
             self.models, self.t, self._drift, t_stop, max_steps, self.settings["time.cfl"], self.dt_min, dt_viscous,

@@ -75,6 +75,12 @@ class SolverBase:
         """Below this many particles the scheme runs on one CPU thread (SERIAL_BELOW)."""
         return SERIAL_BELOW
 
+    def launches_span_sorts(self) -> bool:
+        """Whether one `advance` launch takes steps across neighbour sorts on one thread (the
+        live window then steps beside its drawing: `tisph.live.pacing`).  WCSPH's launch ends at
+        each sort, about every 10 steps."""
+        return False
+
     def _ready(self) -> None:
         """The probes, the clock, the boundary in place, and the state `restart` returns to."""
         s = self.settings

@@ -115,6 +115,10 @@ class DfsphSolver(SolverBase):
 
         return ONE_THREAD_PARTICLES // max(1, impl.current_cfg().cpu_max_num_threads)
 
+    def launches_span_sorts(self) -> bool:
+        """On one CPU thread a launch takes its steps sorts and all (`launch.SerialSteps`)."""
+        return self._serial and self.motion.launch_form(self.t) is not None
+
     def _hydrostatic_warm_start(self) -> None:
         """q = g depth / rho0 below the still level (p = rho0 g depth), walls too (they are
         solved): the first step's warm start.  Before any sort the state is in id order, as

@@ -39,6 +39,7 @@ GEOMETRY = {"baffle": "baffle.enabled", "dp": "resolution.dp", "depth": "fluid.d
 COLOURS = ("velocity", "vorticity", "pressure")
 MAX_AMPLITUDE_FACTOR = 4.0  # the grid is sized for amplitudes up to this times the scene's
 SERIES_POINTS = 4000  # probe samples kept for the live plot
+LAUNCH_PACE_KEPT = 0.9  # `Controller.launch_pace` keeps this much of itself from one advance to the next
 
 
 def _key(switch: str) -> str:
@@ -84,6 +85,7 @@ class Controller:
         self.series_eta: list[float] = []
         self._reference_valid = motion is not None
         self._last = Stats(0.0, 0, self.solver.n_particles, 0.0, 0.0, "ok", "")
+        self.launch_pace = 0.0  # simulated s per wall s of a run of steps (`advance`)
         self._sample()
 
     def rebuild(self, **changes) -> None:
@@ -176,18 +178,25 @@ class Controller:
         self._sample()
         return ok
 
-    def advance(self, budget_s: float, max_steps: int = 100000) -> int:
+    def advance(self, budget_s: float, max_steps: int = 100000, lead_s: float = 0.0) -> int:
         """Step while the wall-clock budget lasts (the frame's share); returns the steps taken.
 
         The steps go through `Solver.advance`, several in one launch where it can, each run
-        stopping at the next sample of the plot."""
+        stopping at the next sample of the plot.  With `lead_s`, the first run goes on past
+        the samples for about that many wall seconds at the pace of a run (`launch_pace`):
+        the window steps in a thread while GGUI's `show()` holds Python's lock, and only a
+        launch under way goes on meanwhile (`tisph.live.pacing`)."""
         if self.paused or self.solver.status != "ok":
             return 0
         solver = self.solver
         t0, sim0, n = time.perf_counter(), solver.t, 0
+        lead, fastest = lead_s * self.launch_pace, 0.0
         while n < max_steps:
-            before = solver.steps
-            ok = solver.advance(self._next_sample_t(), max_steps=min(max_steps - n, STEPS_PER_LAUNCH))
+            before, t_before, wall_before = solver.steps, solver.t, time.perf_counter()
+            t_stop = max(self._next_sample_t(), solver.t + lead)
+            lead = 0.0
+            ok = solver.advance(t_stop, max_steps=min(max_steps - n, STEPS_PER_LAUNCH))
+            fastest = max(fastest, (solver.t - t_before) / max(time.perf_counter() - wall_before, 1e-9))
             n += solver.steps - before
             if not ok:
                 self.paused = True
@@ -196,6 +205,9 @@ class Controller:
             self._sample()
             if time.perf_counter() - t0 >= budget_s:
                 break
+        # the fastest run of the advance (one that did not wait on Python's lock), forgotten
+        # by a tenth a frame
+        self.launch_pace = max(fastest, LAUNCH_PACE_KEPT * self.launch_pace)
         wall = time.perf_counter() - t0
         if n and wall > 0:
             self._last = Stats(solver.t, solver.steps, solver.n_particles, solver.n_particles * n / wall,

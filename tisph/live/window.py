@@ -8,7 +8,9 @@ model switches (a button cycles each through its choices), sliders for the numbe
 particles), run controls and the figures (particles, particle-steps/s, simulated over
 wall time).  Each frame runs as many steps as fit its budget (`stepping_budget`: 1/fps
 less the drawing, and at least as long as the drawing), so the window stays interactive on
-CPU as on CUDA.
+CPU as on CUDA.  On CPU the steps run in a thread of their own while `show()` renders the
+last frame (software Vulkan: 15-27 ms a frame, on the CPU), so the drawing and the stepping
+share the cores instead of taking turns (`tisph.live.pacing`).
 """
 from __future__ import annotations
 
@@ -19,14 +21,14 @@ from pathlib import Path
 import numpy as np
 import taichi as ti
 
+from .. import backend
 from ..config import PARAM_BY_KEY, ConfigError
 from ..render.quantities import QUANTITIES, auto_limit
 from .controller import COLOURS, GEOMETRY, NUMBERS, SCHEME_NUMBERS, SWITCHES, Controller, _key
 from .draw import ParticleColours
+from .pacing import LEAD_SHOWS, SteppingThread, overlapped_budget, stepping_budget
 
 SIZE = (1280, 784)
-MIN_STEPPING_S = 0.002  # a frame steps at least this long
-SLOW_DRAW_FRAMES = 4  # and, after a slow drawing, at most this many frame times
 PANEL_X = 0.66  # GUI panels start here and reach the right edge (fractions of the window)
 PANEL_W = 1.0 - PANEL_X
 TANK_AREA = (0.0, 0.30, 0.655, 1.0)  # x0, y0, x1, y1 of the canvas (y up) for the tank
@@ -128,18 +130,18 @@ def run_text(st, colour: str, limit: float, probe: str | None, span: float, line
     return [line for text in lines for line in fit(text, 1)]
 
 
-def stepping_budget(frame_s: float, draw_s: float) -> float:
-    """A frame's wall seconds of stepping: what the frame time leaves after the last frame's
-    drawing (widgets, drawing and `show()`), and no less than that drawing, so that where the
-    drawing is slow (software Vulkan: ~45 ms a `show()`) half the wall time still steps; but
-    no more than SLOW_DRAW_FRAMES frame times, so that a frame that rebuilt the particles
-    (seconds) is not followed by seconds of stepping without a frame."""
-    return max(frame_s - draw_s, min(draw_s, SLOW_DRAW_FRAMES * frame_s), MIN_STEPPING_S)
-
-
 class LiveWindow:
-    def __init__(self, controller: Controller, fps: float = 20.0, show_window: bool = True):
+    def __init__(self, controller: Controller, fps: float = 20.0, show_window: bool = True,
+                 overlap: bool | None = None):
+        """`overlap`: let the steps run in a thread while `show()` renders (`overlapping`; the
+        default on CPU, where the solver and GGUI share no device: on CUDA or Vulkan both
+        would use the GPU's queue)."""
         self.c = controller
+        self.overlap = backend.current()[0] == "cpu" if overlap is None else overlap
+        self._overlapped = False  # this frame's steps run beside `show()` (`overlapping`)
+        self._stepping = SteppingThread()
+        self.calls_s = 0.0  # the last frame's widgets and drawing calls (overlapped)
+        self.show_s = 0.0  # the last `show()`
         self.frame_s = 1.0 / fps
         self.window = ti.ui.Window("tisph live", SIZE, vsync=False, show_window=show_window)
         self.canvas = self.window.get_canvas()
@@ -160,26 +162,62 @@ class LiveWindow:
 
     # -- one frame -----------------------------------------------------------
     def frame(self) -> None:
-        if self._stepped_at is not None:
-            self.draw_s = time.perf_counter() - self._stepped_at
-        if not self._skip:
-            self.c.advance(stepping_budget(self.frame_s, self.draw_s))
-        self._skip = False
-        self._stepped_at = time.perf_counter()
+        """The next frame's steps, widgets and drawing calls; `show()` then shows it.  Where
+        the steps overlap the drawing (`overlapping`) they ran beside the last `show()`, and
+        are joined here first."""
+        self.join()
+        self._overlapped = self.overlapping()
+        if not self._overlapped:
+            if self._stepped_at is not None:
+                self.draw_s = time.perf_counter() - self._stepped_at
+            if not self._skip:
+                self.c.advance(stepping_budget(self.frame_s, self.draw_s))
+            self._skip = False
+            self._stepped_at = time.perf_counter()
+        start = time.perf_counter()
         self._widgets()
         self._draw()
+        self.calls_s = time.perf_counter() - start
+
+    def overlapping(self) -> bool:
+        """Whether the next frame's steps run beside `show()`: on CPU (`overlap`), where a
+        launch runs through the sorts (DFSPH on one thread: 1.10-1.27x the pace of taking
+        turns at dp 0.02; WCSPH's launches, which end at each sort, 0.92-1.03x)."""
+        return self.overlap and self.c.solver.launches_span_sorts()
+
+    def show(self) -> None:
+        """Show the frame; overlapped, the next frame's steps run in a thread meanwhile (none
+        after a switch that compiles: its notice shows first)."""
+        if self._overlapped:
+            if not self._skip:
+                budget = overlapped_budget(self.frame_s, self.calls_s, self.show_s)
+                self._stepping.start(self.c, budget, lead_s=LEAD_SHOWS * self.show_s)
+            self._skip = False
+            self._stepped_at = None
+        start = time.perf_counter()
+        self.window.show()
+        self.show_s = time.perf_counter() - start
+        if self._overlapped:
+            self.draw_s = self.calls_s + self.show_s
+
+    def join(self) -> None:
+        """Wait for the steps of the last `show()` (overlapped), and raise what they raised."""
+        self._stepping.join()
 
     def run(self, frames: int | None = None, screenshot: Path | None = None) -> None:
         n = 0
-        while self.window.running and (frames is None or n < frames):
-            self.frame()
-            n += 1
-            if screenshot is not None and frames is not None and n == frames:
-                self.save(screenshot)
-            self.window.show()
+        try:
+            while self.window.running and (frames is None or n < frames):
+                self.frame()
+                n += 1
+                if screenshot is not None and frames is not None and n == frames:
+                    self.save(screenshot)
+                self.show()
+        finally:
+            self.join()
 
     def save(self, path: Path) -> None:
-        """The current frame as PNG (call before `window.show()`)."""
+        """The current frame as PNG (call before `show()`)."""
         path.parent.mkdir(parents=True, exist_ok=True)
         self.window.save_image(str(path))
 
