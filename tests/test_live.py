@@ -330,6 +330,8 @@ def test_a_lead_carries_the_first_run_past_the_plot_samples(live, monkeypatch):
     assert later and all(t < stop <= t + interval for t, stop in later)
     assert c.launch_pace >= 0.9 * 0.5  # forgotten by a tenth an advance at most
 
+
+def test_the_side_panel_fits_the_default_window():
     """From ImGui's metrics (7-px characters, 23-px widget rows, 17-px text lines), the panel's
     widest line ends inside the window and its sub-windows stack within the window's height."""
     from tisph.live import window as lw

@@ -205,8 +205,8 @@ class Controller:
             self._sample()
             if time.perf_counter() - t0 >= budget_s:
                 break
-        # the fastest run of the advance (one that did not wait on Python's lock), forgotten
-        # by a tenth a frame
+        # the fastest run of the advance (one that did not wait on Python's lock), the last
+        # one's forgotten by a tenth
         self.launch_pace = max(fastest, LAUNCH_PACE_KEPT * self.launch_pace)
         wall = time.perf_counter() - t0
         if n and wall > 0:

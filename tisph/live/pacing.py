@@ -6,8 +6,9 @@ cores), a third of a frame at 20 frames/s; there the next frame's steps run in a
 GGUI's `show()` renders (`overlapped_budget`, `SteppingThread`).  `show()` holds Python's lock
 (a Python thread spinning beside it ran at a fifth of its pace, and slowed the frames from 19
 to 29 ms), so only a launch already under way runs meanwhile: the thread's first launch goes
-on for about the last `show()` (`Controller.advance`'s `lead_s`).  The window's thread
-touches the solver only between `join` and the next `start`.
+on for LEAD_SHOWS times the last `show()` (`Controller.advance`'s `lead_s`).  The window's
+thread touches the solver only between `join` and the next `start`.  Where a launch ends at
+every neighbour sort (WCSPH), the window takes turns (`LiveWindow.overlapping`).
 """
 from __future__ import annotations
 

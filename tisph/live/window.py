@@ -8,9 +8,9 @@ model switches (a button cycles each through its choices), sliders for the numbe
 particles), run controls and the figures (particles, particle-steps/s, simulated over
 wall time).  Each frame runs as many steps as fit its budget (`stepping_budget`: 1/fps
 less the drawing, and at least as long as the drawing), so the window stays interactive on
-CPU as on CUDA.  On CPU the steps run in a thread of their own while `show()` renders the
-last frame (software Vulkan: 15-27 ms a frame, on the CPU), so the drawing and the stepping
-share the cores instead of taking turns (`tisph.live.pacing`).
+CPU as on CUDA.  Under DFSPH on CPU the steps run in a thread of their own while `show()`
+renders the last frame (software Vulkan: 15-31 ms a frame, on the CPU), so the drawing and the
+stepping share the cores instead of taking turns (`tisph.live.pacing`).
 """
 from __future__ import annotations
 
