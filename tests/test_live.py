@@ -324,7 +324,7 @@ def test_a_lead_carries_the_first_run_past_the_plot_samples(live, monkeypatch):
     assert t < stop <= t + interval  # the next sample
     stops.clear()
     c.launch_pace = 0.5
-    c.advance(0.02, lead_s=0.08)
+    c.advance(0.1, lead_s=0.08)
     (t, stop), later = stops[0], stops[1:]
     assert stop == pytest.approx(t + 0.04)
     assert later and all(t < stop <= t + interval for t, stop in later)
