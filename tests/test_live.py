@@ -164,6 +164,8 @@ def test_the_scheme_switch_rebuilds_and_the_tolerances_reach_the_solver():
     c.rebuild(scheme="dfsph")
     assert isinstance(c.solver, DfsphSolver) and c.numbers()["alpha"] == 0.05  # the numbers kept
     assert c.solver.launches_span_sorts()  # one thread, one launch: the window steps beside show()
+    from tisph.schemes import new_solver
+    assert not new_solver(c.solver.settings, parallel=True).launches_span_sorts()  # threads: a launch a pass
     shown = c.scheme_numbers()  # the window's sliders: the scheme's own
     assert "density_tolerance" in shown and "alpha" in shown and "cfl" not in shown and "coefsound" not in shown
     c.set_number("density_tolerance", 1e-9)  # read by the next solve: too tight for its cap
