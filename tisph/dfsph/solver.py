@@ -288,7 +288,7 @@ class DfsphSolver(SolverBase):
         run in one launch (`launch.SerialSteps`); otherwise one `step()` at a time."""
         if self.status != "ok":
             return False
-        if not self._serial or self.motion.launch_form(self.t) is None:
+        if not self.launches_span_sorts():
             for _ in range(max(1, max_steps)):
                 if not self.step():
                     return False

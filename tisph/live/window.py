@@ -182,7 +182,7 @@ class LiveWindow:
     def overlapping(self) -> bool:
         """Whether the next frame's steps run beside `show()`: on CPU (`overlap`), where a
         launch runs through the sorts (DFSPH on one thread: 1.10-1.27x the pace of taking
-        turns at dp 0.02; WCSPH's launches, which end at each sort, 0.92-1.03x)."""
+        turns at dp 0.02; WCSPH's launches, which end at each sort, 0.88-1.03x)."""
         return self.overlap and self.c.solver.launches_span_sorts()
 
     def show(self) -> None:
